@@ -1,0 +1,90 @@
+"""The ``neatnc`` command: mazes, worlds, evolution, replay."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+
+class UserError(Exception):
+    """A problem with the user's input: printed as one line, exit status 2."""
+
+
+def _cmd_mazes(args: argparse.Namespace) -> None:
+    from neatnc_mj.maze import ALIASES, PAPER_MAZES, paper_maze
+
+    alias = {v: k for k, v in ALIASES.items() if k.isdigit()}
+    print(f"{'name':8} {'alias':5} {'walls':>5} {'movers':>6}  start (m)        goal (m)")
+    for name in PAPER_MAZES:
+        m = paper_maze(name)
+        sx, sy, _ = m.start
+        gx, gy = m.goal
+        print(
+            f"{name:8} {alias[name]:5} {len(m.walls):5d} {len(m.movers):6d}  "
+            f"({sx:.2f}, {sy:.2f})     ({gx:.2f}, {gy:.2f})"
+        )
+    print("A maze file (.json or .toml, see README) can be passed wherever a name is.")
+
+
+def _cmd_world(args: argparse.Namespace) -> None:
+    from neatnc_mj.io import write_atomic
+    from neatnc_mj.maze import resolve_maze
+    from neatnc_mj.world import world_xml
+
+    maze = resolve_maze(args.maze)
+    out = Path(args.out)
+    if out.suffix != ".xml":
+        raise UserError(f"--out {out}: the world is MJCF, give a path ending in .xml")
+    write_atomic(out, world_xml(maze))
+    print(f"wrote {out} (maze {maze.name!r}, {len(maze.walls)} walls, {len(maze.movers)} movers)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``neatnc`` and its subcommands."""
+    p = argparse.ArgumentParser(
+        prog="neatnc",
+        description="NEAT-NC in MuJoCo: evolve navigation controllers for a differential-drive "
+        "robot in the paper's mazes.",
+    )
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    s = sub.add_parser("mazes", help="list the paper's mazes", description="List the mazes.")
+    s.set_defaults(func=_cmd_mazes)
+
+    s = sub.add_parser(
+        "world",
+        help="write the MuJoCo world (MJCF) of a maze",
+        description="Write the MJCF world of a maze: floor, walls, goal, see zone, movers, robot.",
+    )
+    s.add_argument("maze", help="maze name (smaze, dynamic, zigzag or 1, 2, 3) or maze file")
+    s.add_argument("--out", required=True, help="output .xml file")
+    s.set_defaults(func=_cmd_world)
+
+    for register in _EXTRA_COMMANDS:
+        register(sub)
+    return p
+
+
+_EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``neatnc``: user errors print one line and exit 2."""
+    from neatnc_mj.maze import MazeError
+
+    args = build_parser().parse_args(argv)
+    try:
+        args.func(args)
+    except (UserError, MazeError) as e:
+        print(f"neatnc {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"neatnc {args.command}: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,90 @@
+"""What the robot measures in MuJoCo: a ray fan for the border cells, rangefinders for radar.
+
+Both are cast from the robot's centre at ``SENSOR_HEIGHT`` (above the wheels, below the top of
+the walls) in the plane of the walls, and see only geom group 1 (walls and movers).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from neatnc_mj.robot import N_RADAR, RADAR_RANGE, SENSOR_HEIGHT
+from neatnc_mj.world import GROUP_OBSTACLE, ROBOT_PREFIX
+
+N_RAYS = 72
+"""Default rays in the fan: 5 degrees apart, so at R = 1 m neighbouring rays are 8.7 cm apart,
+under half the thinnest wall (20 cm) and under a third of the smallest mover (30 cm); see
+``tests/test_sensors.py::test_default_fan_matches_dense_fan``."""
+
+
+class RayFan:
+    """Casts ``n_rays`` evenly spaced horizontal rays (ray 0 along the heading, CCW) with
+    ``mj_multiRay`` and returns their hit points, NaN where nothing is within ``radius``."""
+
+    def __init__(self, model: mujoco.MjModel, n_rays: int = N_RAYS, radius: float = 1.0) -> None:
+        if n_rays < 1:
+            raise ValueError(f"n_rays must be >= 1, got {n_rays}")
+        if not radius > 0:
+            raise ValueError(f"radius must be > 0, got {radius}")
+        self.model = model
+        self.n_rays = n_rays
+        self.radius = radius
+        self.angles = np.arange(n_rays) * (2 * np.pi / n_rays)
+        self._body = model.body(ROBOT_PREFIX + "base").id
+        self._group = np.zeros(6, dtype=np.uint8)
+        self._group[GROUP_OBSTACLE] = 1
+        self._geom = np.zeros(n_rays, dtype=np.int32)
+
+    def prepare(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Ray directions (n, K, 3), origins (n, 3) and a distance buffer (n, K) for poses."""
+        a = self.angles[None, :] + poses[:, 2:3]
+        vec = np.zeros((len(poses), self.n_rays, 3))
+        vec[..., 0] = np.cos(a)
+        vec[..., 1] = np.sin(a)
+        pnt = np.empty((len(poses), 3))
+        pnt[:, :2] = poses[:, :2]
+        pnt[:, 2] = SENSOR_HEIGHT
+        return vec, pnt, np.empty((len(poses), self.n_rays))
+
+    def cast_one(self, data: mujoco.MjData, pnt: np.ndarray, vec: np.ndarray, dist: np.ndarray):
+        """Cast one agent's fan into ``dist`` (-1 where nothing is within the radius)."""
+        mujoco.mj_multiRay(
+            self.model,
+            data,
+            pnt,
+            vec.reshape(-1),
+            self._group,
+            1,
+            self._body,
+            self._geom,
+            dist,
+            None,
+            self.n_rays,
+            self.radius,
+        )
+
+    def points(self, poses: np.ndarray, vec: np.ndarray, dist: np.ndarray) -> np.ndarray:
+        """(n, K, 2) world hit points from cast distances, NaN rows where nothing was hit."""
+        d = np.where((dist < 0) | (dist > self.radius), np.nan, dist)
+        return np.stack([poses[:, 0:1] + d * vec[..., 0], poses[:, 1:2] + d * vec[..., 1]], -1)
+
+    def cast(self, data: mujoco.MjData, pose: np.ndarray) -> np.ndarray:
+        """(K, 2) hit points of one agent at ``pose`` whose world state is in ``data``."""
+        poses = np.asarray(pose, dtype=np.float64).reshape(1, 3)
+        vec, pnt, dist = self.prepare(poses)
+        self.cast_one(data, pnt[0], vec[0], dist[0])
+        return self.points(poses, vec, dist)[0]
+
+
+def radar_adr(model: mujoco.MjModel) -> np.ndarray:
+    """Sensordata addresses of the robot's 8 rangefinders, ray k at heading + k x 45 deg."""
+    return np.array(
+        [model.sensor_adr[model.sensor(f"{ROBOT_PREFIX}ray{k}").id] for k in range(N_RADAR)]
+    )
+
+
+def radar_from_sensordata(values: np.ndarray) -> np.ndarray:
+    """Rangefinder readings (m, -1 for no hit) -> distance / range in [0, 1], 1 for nothing."""
+    v = np.asarray(values, dtype=np.float64) / RADAR_RANGE
+    return np.where((v < 0) | (v > 1.0), 1.0, v)

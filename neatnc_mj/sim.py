@@ -1,0 +1,262 @@
+"""Steps a population of robots through one maze: commands in, physics, movers, sensing, state out.
+
+Every agent is its own rollout of one shared single-robot model, so agents never see or touch
+each other; all share the movers' trajectory (one set of phases per episode, drawn from the
+simulator's generator). The substeps of a control step run in C through ``mujoco.rollout``
+(threaded when ``threads > 1``); the chassis contact sensor is read at every substep, and an
+agent that touches a wall or mover is stopped at the state where the touch was detected.
+An agent that has collided or arrived is frozen and costs no physics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from neatnc_mj import cells as cells_mod
+from neatnc_mj.maze import Maze
+from neatnc_mj.robot import RADIUS, commands, wheel_speeds
+from neatnc_mj.sensors import N_RAYS, RayFan, radar_adr, radar_from_sensordata
+from neatnc_mj.world import CONTROL_DT, MOVER_HEIGHT, ROBOT_PREFIX, TIMESTEP, build_model
+
+
+class SimulationError(RuntimeError):
+    """MuJoCo's integration diverged; the run is reported, never silently reset."""
+
+
+@dataclass(frozen=True)
+class State:
+    """The state of every agent after a control step (arrays are copies, safe to keep)."""
+
+    t: int
+    """Control steps taken since reset."""
+    pose: np.ndarray
+    """(n, 3) x, y (m) and heading (rad, counter-clockwise from +x)."""
+    speed: np.ndarray
+    """(n,) planar speed of the robot's centre (m/s)."""
+    path_length: np.ndarray
+    """(n,) distance driven so far (cm, paper units)."""
+    collided: np.ndarray
+    """(n,) bool: touched a wall or mover, or left the arena."""
+    arrived: np.ndarray
+    """(n,) bool: centre within goal radius + body radius of the goal."""
+    cells: np.ndarray
+    """(n, 21) navigation cells (see ``neatnc_mj.cells``)."""
+    radar: np.ndarray
+    """(n, 8) rangefinder distance / range, ray k at heading + k x 45 deg, 1.0 for nothing."""
+    movers: np.ndarray
+    """(n_movers, 2) mover centres (m)."""
+
+    @property
+    def done(self) -> np.ndarray:
+        """(n,) bool: the agent has stopped (collided or arrived)."""
+        return self.collided | self.arrived
+
+
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+_CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS
+
+
+def headings(quats: np.ndarray) -> np.ndarray:
+    """Yaw (rad) of unit quaternions (..., 4) in (w, x, y, z) order."""
+    w, x, y, z = np.moveaxis(quats, -1, 0)
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+class Simulator:
+    """``n_agents`` robots in ``maze``, stepped at 10 Hz (one paper step = 0.1 s)."""
+
+    def __init__(
+        self,
+        maze: Maze,
+        n_agents: int = 1,
+        seed: int | np.random.Generator | None = None,
+        *,
+        n_rays: int = N_RAYS,
+        sensor_radius: float = 1.0,
+        timestep: float = TIMESTEP,
+        threads: int = 1,
+    ) -> None:
+        if n_agents < 1:
+            raise ValueError(f"n_agents must be >= 1, got {n_agents}")
+        if threads < 1:
+            raise ValueError(f"threads must be >= 1, got {threads}")
+        k = CONTROL_DT / timestep
+        if not (timestep > 0 and abs(k - round(k)) < 1e-9):
+            raise ValueError(f"timestep must divide the 0.1 s control step, got {timestep}")
+        self.maze = maze
+        self.n_agents = n_agents
+        self.substeps = round(k)
+        self.sensor_radius = sensor_radius
+        self.rng = np.random.default_rng(seed)
+        self.model = m = build_model(maze, timestep=timestep)
+        self.fan = RayFan(m, n_rays, sensor_radius)
+        self._radar_adr = radar_adr(m)
+        if not np.array_equal(self._radar_adr, self._radar_adr[0] + np.arange(8)):
+            raise RuntimeError("the robot's 8 rangefinders must be consecutive in sensordata")
+        self._hit_adr = int(m.sensor_adr[m.sensor(ROBOT_PREFIX + "hit").id])
+        self._scratch = mujoco.MjData(m)
+        self._threads = [mujoco.MjData(m) for _ in range(threads)]
+        self._rollout = rollout.Rollout(nthread=threads if threads > 1 else 0)
+        self._nstate = mujoco.mj_stateSize(m, _STATE)
+        self._qpos = 1  # state layout: time, qpos, qvel, ...
+        self._qvel = 1 + m.nq
+        self._mv = np.array(
+            [[v.cx, v.cy, v.radius, v.range_x, v.range_y, v.speed] for v in maze.movers]
+        ).reshape(-1, 6)
+        self._goal = np.asarray(maze.goal, dtype=np.float64)
+        self._arrive_dist = maze.goal_radius + RADIUS
+        self._phase = np.zeros(len(maze.movers))
+        n = n_agents
+        self._state = np.zeros((n, self._nstate))
+        self._pose = np.zeros((n, 3))
+        self._speed = np.zeros(n)
+        self._path = np.zeros(n)
+        self._collided = np.zeros(n, dtype=bool)
+        self._arrived = np.zeros(n, dtype=bool)
+        self._cells = np.zeros((n, cells_mod.N_CELLS))
+        self._radar = np.ones((n, 8))
+        self._points = np.full((n, n_rays, 2), np.nan)
+        self.t = 0
+
+    def close(self) -> None:
+        """Stop the rollout threads."""
+        self._rollout.close()
+
+    def __enter__(self) -> Simulator:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ------------------------------------------------------------ movers
+
+    def mover_positions(self, phase: np.ndarray | None = None) -> np.ndarray:
+        """(n_movers, 2) mover centres at ``phase`` (default: the current phases)."""
+        p = self._phase if phase is None else np.asarray(phase)
+        mv = self._mv
+        return np.stack([mv[:, 0] + np.sin(p) * mv[:, 3], mv[:, 1] + np.cos(p) * mv[:, 4]], -1)
+
+    def _mocap(self, phase: np.ndarray) -> np.ndarray:
+        """(..., n_movers * 3) flattened mocap positions at phases (..., n_movers)."""
+        xy = self.mover_positions(phase)
+        z = np.full(xy.shape[:-1] + (1,), MOVER_HEIGHT / 2)
+        return np.concatenate([xy, z], -1).reshape(*phase.shape[:-1], -1)
+
+    # ------------------------------------------------------------ episode
+
+    def reset(self, seed: int | None = None) -> State:
+        """Put every robot on the start pose, draw the movers' phases, and sense."""
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        self._phase = self.rng.uniform(0.0, 2 * np.pi, len(self.maze.movers))
+        d = self._scratch
+        mujoco.mj_resetData(self.model, d)
+        st = np.zeros(self._nstate)
+        mujoco.mj_getState(self.model, d, st, _STATE)
+        self._state[:] = st
+        self.t = 0
+        self._path[:] = 0.0
+        self._collided[:] = False
+        self._arrived[:] = False
+        self._sense(np.arange(self.n_agents), np.zeros(self.n_agents, dtype=bool))
+        return self.state()
+
+    def step(self, actions: np.ndarray) -> State:
+        """Advance one control step with (n_agents, 2) actions (angular, linear) in [-1, 1]."""
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self.n_agents, 2):
+            raise ValueError(f"actions must have shape ({self.n_agents}, 2), got {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError("actions must be finite numbers (got NaN or inf)")
+        k, nm = self.substeps, len(self._phase)
+        running = np.flatnonzero(~(self._collided | self._arrived))
+        frac = np.arange(1, k + 1) / k
+        # movers glide along their formula during the step and end exactly on it
+        mocap = self._mocap(self._phase[None, :] + frac[:, None] * self._mv[None, :, 5])
+        self._phase = self._phase + self._mv[:, 5]
+        self.t += 1
+        if not len(running):
+            return self.state()
+        v, omega = commands(a[running])
+        wl, wr = wheel_speeds(v, omega)
+        ctrl = np.empty((len(running), k, 2 + 3 * nm))
+        ctrl[:, :, 0] = wl[:, None]
+        ctrl[:, :, 1] = wr[:, None]
+        ctrl[:, :, 2:] = mocap[None]
+        states, sens = self._rollout.rollout(
+            self.model, self._threads, self._state[running], ctrl, control_spec=_CONTROL, nstep=k
+        )
+        t_end = states[:, -1, 0]
+        expect = self._state[running, 0] + k * self.model.opt.timestep
+        if not (np.isfinite(states[:, -1]).all() and np.allclose(t_end, expect, atol=1e-9)):
+            bad = running[~np.isclose(t_end, expect, atol=1e-9)]
+            raise SimulationError(
+                f"MuJoCo diverged (and reset) for agent(s) {bad.tolist()} at control step "
+                f"{self.t} in maze {self.maze.name!r}; try a smaller timestep"
+            )
+        # sensordata of substep j is measured at the state before it (the state after j - 1)
+        hits = sens[:, :, self._hit_adr] > 0
+        first = np.where(hits.any(1), hits.argmax(1), k)
+        prev = self._pose[running, :2].copy()
+        for j, i in enumerate(running):
+            f = first[j]
+            if f == k:
+                self._state[i] = states[j, -1]
+            elif f > 0:
+                self._state[i] = states[j, f - 1]
+            self._collided[i] = f < k
+        self._sense(running, self._collided[running])
+        self._path[running] += 100.0 * np.hypot(*(self._pose[running, :2] - prev).T)
+        x, y = self._pose[running, 0], self._pose[running, 1]
+        w, h = self.maze.size
+        self._collided[running] |= (x < 0) | (x > w) | (y < 0) | (y > h)
+        near = np.hypot(x - self._goal[0], y - self._goal[1]) < self._arrive_dist
+        self._arrived[running] = near & ~self._collided[running]
+        return self.state()
+
+    def _sense(self, idx: np.ndarray, known_hit: np.ndarray) -> None:
+        """Pose, speed, final-state contact check, radar, ray fan and cells for agents ``idx``."""
+        st = self._state[idx]
+        q, qv = self._qpos, self._qvel
+        poses = np.stack([st[:, q], st[:, q + 1], headings(st[:, q + 3 : q + 7])], -1)
+        self._pose[idx] = poses
+        self._speed[idx] = np.hypot(st[:, qv], st[:, qv + 1])
+        m, d, a0, hit = self.model, self._scratch, self._radar_adr[0], self._hit_adr
+        if len(self._phase):
+            d.mocap_pos[:] = self._mocap(self._phase).reshape(-1, 3)
+        raw = np.empty((len(idx), 8))
+        vec, pnt, dist = self.fan.prepare(poses)
+        for j, i in enumerate(idx):
+            mujoco.mj_setState(m, d, st[j], _STATE)
+            mujoco.mj_kinematics(m, d)
+            if not known_hit[j]:
+                # a touch that began in the step's last substep shows only in the final state
+                mujoco.mj_collision(m, d)
+            mujoco.mj_sensorPos(m, d)
+            if not known_hit[j] and d.sensordata[hit] > 0:
+                self._collided[i] = True
+            raw[j] = d.sensordata[a0 : a0 + 8]
+            self.fan.cast_one(d, pnt[j], vec[j], dist[j])
+        self._radar[idx] = radar_from_sensordata(raw)
+        self._points[idx] = self.fan.points(poses, vec, dist)
+        self._cells[idx] = cells_mod.encode_batch(
+            poses, self._speed[idx], self._goal, self._points[idx], radius=self.sensor_radius
+        )
+
+    def state(self) -> State:
+        """A copy of the current state of every agent."""
+        return State(
+            t=self.t,
+            pose=self._pose.copy(),
+            speed=self._speed.copy(),
+            path_length=self._path.copy(),
+            collided=self._collided.copy(),
+            arrived=self._arrived.copy(),
+            cells=self._cells.copy(),
+            radar=self._radar.copy(),
+            movers=self.mover_positions(),
+        )

@@ -1,0 +1,221 @@
+"""The simulator in physics: driving, turning, collisions, arrival, movers, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from neatnc_mj.maze import Maze, Mover, Wall, paper_maze
+from neatnc_mj.robot import RADIUS
+from neatnc_mj.sim import SimulationError, Simulator
+
+FULL_AHEAD = np.array([[0.0, 1.0]])
+STAND = np.array([[0.0, -1.0]])
+
+BOX = (Wall(0, 0, 6, 0.1), Wall(0, 3.9, 6, 4), Wall(0, 0, 0.1, 4), Wall(5.9, 0, 6, 4))
+
+
+def arena(start=(1.0, 2.0, 0.0), goal=(5.0, 3.5), walls=(), movers=()) -> Maze:
+    return Maze(
+        name="test",
+        size=(6.0, 4.0),
+        walls=BOX + tuple(walls),
+        start=start,
+        goal=goal,
+        goal_radius=0.2,
+        see_zone=(4.0, 3.0, 5.9, 3.9),
+        movers=tuple(movers),
+    )
+
+
+def test_reset_state_shapes() -> None:
+    sim = Simulator(paper_maze("dynamic"), 3, seed=1)
+    s = sim.reset()
+    assert s.t == 0
+    assert s.pose.shape == (3, 3) and s.speed.shape == (3,) and s.path_length.shape == (3,)
+    assert s.cells.shape == (3, 21) and s.radar.shape == (3, 8) and s.movers.shape == (5, 2)
+    np.testing.assert_allclose(s.pose, [[0.8, 5.0, 0.0]] * 3, atol=1e-3)
+    assert not s.collided.any() and not s.arrived.any()
+
+
+def test_straight_full_command_for_5s() -> None:
+    sim = Simulator(arena(start=(0.5, 2.0, 0.0)), 1, seed=0)
+    sim.reset()
+    for _ in range(50):
+        s = sim.step(FULL_AHEAD)
+    dist = s.pose[0, 0] - 0.5
+    assert dist == pytest.approx(1.5, rel=0.10)
+    assert abs(np.degrees(s.pose[0, 2])) < 3.0
+    assert abs(s.pose[0, 1] - 2.0) < 0.01
+    assert s.path_length[0] == pytest.approx(100 * dist, rel=1e-3)  # cm
+    assert s.speed[0] == pytest.approx(0.30, rel=0.05)
+
+
+def test_turn_on_the_spot_at_full_command() -> None:
+    sim = Simulator(arena(), 1, seed=0)
+    sim.reset()
+    headings = []
+    for _ in range(30):
+        s = sim.step(np.array([[1.0, -1.0]]))
+        headings.append(s.pose[0, 2])
+    rate = np.diff(np.unwrap(headings))[-10:].mean() / 0.1
+    assert rate == pytest.approx(1.2, rel=0.10)
+    assert np.hypot(*(s.pose[0, :2] - [1.0, 2.0])) < 0.02  # on the spot
+    # and the other way, clockwise
+    sim.reset()
+    for _ in range(20):
+        s = sim.step(np.array([[-1.0, -1.0]]))
+    assert s.pose[0, 2] < -1.5
+
+
+def test_collision_with_a_wall_on_the_step_it_touches() -> None:
+    wall_x = 2.0
+    sim = Simulator(arena(walls=[Wall(wall_x, 1.0, 2.2, 3.0)]), 1, seed=0)
+    s = sim.reset()
+    gaps = []
+    for _ in range(60):
+        s = sim.step(FULL_AHEAD)
+        gaps.append(wall_x - s.pose[0, 0] - RADIUS)  # chassis to wall face, m
+        if s.collided[0]:
+            break
+    assert s.collided[0] and not s.arrived[0]
+    assert gaps[-2] > 0  # the step before: not yet touching
+    assert gaps[-1] < 0.004  # at most one 10 ms substep (<= 3 mm) before the touch
+    frozen = s.pose.copy()
+    for _ in range(3):
+        s = sim.step(FULL_AHEAD)
+    np.testing.assert_array_equal(s.pose, frozen)  # stays put, costs no physics
+    assert s.collided[0]
+
+
+def test_arrival_on_the_step_it_reaches_the_goal() -> None:
+    sim = Simulator(arena(start=(3.0, 3.5, 0.0), goal=(5.0, 3.5)), 1, seed=0)
+    sim.reset()
+    dists = []
+    for _ in range(100):
+        s = sim.step(FULL_AHEAD)
+        dists.append(np.hypot(*(s.pose[0, :2] - [5.0, 3.5])))
+        if s.arrived[0]:
+            break
+    assert s.arrived[0] and not s.collided[0]
+    assert dists[-1] < 0.30 <= dists[-2]
+    frozen = s.pose.copy()
+    s = sim.step(FULL_AHEAD)
+    assert s.arrived[0]
+    np.testing.assert_array_equal(s.pose, frozen)
+
+
+def test_movers_follow_the_formula() -> None:
+    maze = paper_maze("dynamic")
+    sim = Simulator(maze, 2, seed=7)
+    sim.reset()
+    phase0 = np.random.default_rng(7).uniform(0, 2 * np.pi, len(maze.movers))
+    for t in range(1, 6):
+        s = sim.step(np.zeros((2, 2)))
+        for i, mv in enumerate(maze.movers):
+            phi = phase0[i] + t * mv.speed
+            want = (mv.cx + np.sin(phi) * mv.range_x, mv.cy + np.cos(phi) * mv.range_y)
+            np.testing.assert_allclose(s.movers[i], want, atol=1e-12)
+            # and the world the sensors see has the mover there
+            np.testing.assert_allclose(sim._scratch.mocap_pos[i, :2], want, atol=1e-12)
+
+
+def test_a_mover_that_hits_the_robot_is_a_collision() -> None:
+    # a mover sweeping along x through the standing robot at (2, 2)
+    mv = Mover(cx=2.0, cy=2.0, radius=0.15, range_x=1.0, range_y=0.0, speed=0.05)
+    sim = Simulator(arena(start=(2.0, 2.0, 0.0), movers=[mv]), 1, seed=3)
+    sim.reset()
+    phase = sim._phase.copy()
+    expect = None
+    for t in range(1, 200):
+        # the mover glides over 10 substeps; contact when centres are closer than 0.25 m
+        sub = phase + mv.speed * ((t - 1) + np.arange(1, 11) / 10)
+        x = mv.cx + np.sin(sub) * mv.range_x
+        if expect is None and (np.abs(x - 2.0) < 0.25 - 1e-3).any():
+            expect = t
+        s = sim.step(STAND)
+        if s.collided[0]:
+            break
+    assert s.collided[0]
+    assert s.t == expect
+
+
+def test_same_seed_same_trajectory() -> None:
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (80, 4, 2))
+    runs = []
+    for _ in range(2):
+        sim = Simulator(paper_maze("dynamic"), 4, seed=11)
+        states = [sim.reset()] + [sim.step(a) for a in actions]
+        runs.append(states)
+    for a, b in zip(*runs, strict=True):
+        for f in (
+            "pose",
+            "speed",
+            "path_length",
+            "collided",
+            "arrived",
+            "cells",
+            "radar",
+            "movers",
+        ):
+            np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+    other = Simulator(paper_maze("dynamic"), 4, seed=12).reset()
+    assert not np.array_equal(other.movers, runs[0][0].movers)
+
+
+def test_threads_give_the_same_trajectory() -> None:
+    actions = np.random.default_rng(1).uniform(-1, 1, (40, 6, 2))
+    out = []
+    for threads in (1, 2):
+        with Simulator(paper_maze("zigzag"), 6, seed=5, threads=threads) as sim:
+            sim.reset()
+            for a in actions:
+                s = sim.step(a)
+            out.append(s)
+    np.testing.assert_array_equal(out[0].pose, out[1].pose)
+    np.testing.assert_array_equal(out[0].cells, out[1].cells)
+
+
+def test_agents_do_not_interact() -> None:
+    acts = np.random.default_rng(2).uniform(-1, 1, (40, 2))
+    solo = Simulator(paper_maze("dynamic"), 1, seed=4)
+    solo.reset()
+    pair = Simulator(paper_maze("dynamic"), 2, seed=4)
+    pair.reset()
+    for a in acts:
+        s1 = solo.step(a[None])
+        # agent 1 copies agent 0: same place, same commands, they would collide if they could
+        s2 = pair.step(np.stack([a, a]))
+    np.testing.assert_array_equal(s1.pose[0], s2.pose[0])
+    np.testing.assert_array_equal(s2.pose[0], s2.pose[1])
+
+
+@pytest.mark.parametrize(
+    ("actions", "message"),
+    [
+        (np.zeros((2, 2)), r"shape \(1, 2\)"),
+        (np.array([[np.nan, 0.0]]), "finite"),
+        (np.array([[0.0, np.inf]]), "finite"),
+    ],
+)
+def test_bad_actions(actions: np.ndarray, message: str) -> None:
+    sim = Simulator(arena(), 1)
+    sim.reset()
+    with pytest.raises(ValueError, match=message):
+        sim.step(actions)
+
+
+def test_divergence_is_reported_not_reset() -> None:
+    sim = Simulator(arena(), 2, seed=0)
+    sim.reset()
+    sim._state[1, sim._qvel + 6] = np.nan  # a wheel speed gone bad
+    with pytest.raises(SimulationError, match=r"diverged .*agent\(s\) \[1\] at control step 1"):
+        sim.step(np.zeros((2, 2)))
+
+
+def test_bad_parameters() -> None:
+    with pytest.raises(ValueError, match="n_agents"):
+        Simulator(arena(), 0)
+    with pytest.raises(ValueError, match="timestep must divide"):
+        Simulator(arena(), 1, timestep=0.03)
