@@ -62,12 +62,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, help="output .xml file")
     s.set_defaults(func=_cmd_world)
 
-    for register in _EXTRA_COMMANDS:
+    for register in _extra_commands():
         register(sub)
     return p
 
 
-_EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []
+def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
+    from neatnc_mj import cli_evolve
+
+    return [cli_evolve.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

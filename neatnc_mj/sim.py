@@ -148,11 +148,18 @@ class Simulator:
 
     # ------------------------------------------------------------ episode
 
-    def reset(self, seed: int | None = None) -> State:
-        """Put every robot on the start pose, draw the movers' phases, and sense."""
+    def reset(self, seed: int | None = None, phases: np.ndarray | None = None) -> State:
+        """Put every robot on the start pose, set the movers' phases (drawn from the generator,
+        reseeded by ``seed``, unless ``phases`` are given), and sense."""
         if seed is not None:
             self.rng = np.random.default_rng(seed)
-        self._phase = self.rng.uniform(0.0, 2 * np.pi, len(self.maze.movers))
+        nm = len(self.maze.movers)
+        if phases is None:
+            self._phase = self.rng.uniform(0.0, 2 * np.pi, nm)
+        else:
+            self._phase = np.array(phases, dtype=np.float64).reshape(-1)
+            if self._phase.shape != (nm,):
+                raise ValueError(f"phases must hold {nm} values (one per mover), got {phases!r}")
         d = self._scratch
         mujoco.mj_resetData(self.model, d)
         st = np.zeros(self._nstate)
@@ -216,6 +223,18 @@ class Simulator:
         self._collided[running] |= (x < 0) | (x > w) | (y < 0) | (y > h)
         near = np.hypot(x - self._goal[0], y - self._goal[1]) < self._arrive_dist
         self._arrived[running] = near & ~self._collided[running]
+        return self.state()
+
+    def place(self, i: int, x: float, y: float, heading: float) -> State:
+        """Put agent ``i`` at ``(x, y)`` facing ``heading`` (rad) and sense again (for tests).
+
+        Only the planar position and the yaw quaternion of the state are written; the movers
+        stay at the current phases (``_phase``).
+        """
+        q = self._qpos
+        self._state[i, q : q + 2] = x, y
+        self._state[i, q + 3 : q + 7] = np.cos(heading / 2), 0.0, 0.0, np.sin(heading / 2)
+        self._sense(np.array([i]), np.zeros(1, dtype=bool))
         return self.state()
 
     def _sense(self, idx: np.ndarray, known_hit: np.ndarray) -> None:

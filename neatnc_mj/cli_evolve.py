@@ -1,0 +1,130 @@
+"""``neatnc evolve`` and ``neatnc replay``."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+from neatnc_mj.cli import UserError
+
+
+def _summary(result: dict[str, Any], out: Path) -> str:
+    ok = "reached the goal" if result["success"] else "did not reach the goal"
+    return "\n".join(
+        [
+            f"run       {out}",
+            f"task      {result['algo']} on {result['maze']}, seed {result['seed']}, "
+            f"pop {result['pop']}, {result['generations']} generation(s)",
+            f"best      fitness {result['best_fitness']:.1f} (paper units)",
+            f"final     best agent {ok}, path {result['path_length']:.0f} cm",
+            f"cost      {result['agent_steps']:,} agent-steps in {result['wall_time_s']:.1f} s "
+            f"({result['agent_steps'] / max(result['wall_time_s'], 1e-9):,.0f} agent-steps/s)",
+            f"files     {out}/result.json, winner.pkl, winner.json, stats.json, checkpoint.pkl",
+        ]
+    )
+
+
+def cmd_evolve(args: argparse.Namespace) -> None:
+    from tqdm import tqdm
+
+    from neatnc_mj.evolve import EvolveError, Progress, RunSpec, evolve
+
+    if args.resume:
+        out = Path(args.resume)
+        spec = None
+    else:
+        spec = RunSpec(args.maze, args.algo, args.generations, args.pop, args.seed)
+        out = Path(args.out or f"runs/{args.algo}-{Path(str(args.maze)).stem}-s{args.seed}")
+    bars: list[tqdm] = []
+
+    def on_generation(p: Progress) -> None:
+        if not bars:
+            bars.append(
+                tqdm(
+                    total=p.generations,
+                    initial=p.generation,
+                    unit="gen",
+                    desc=f"evolve {out.name}",
+                    file=sys.stderr,
+                    disable=args.quiet,
+                )
+            )
+        bar = bars[0]
+        bar.n = p.generation
+        if p.stats is not None:
+            s = p.stats
+            bar.set_postfix(best=f"{s['best_fitness']:.0f}", arrived=s["arrived"], refresh=False)
+        bar.refresh()
+
+    try:
+        result = evolve(
+            spec,
+            out,
+            config=args.config,
+            workers=args.workers,
+            resume=bool(args.resume),
+            on_generation=on_generation,
+        )
+    except EvolveError as e:
+        raise UserError(str(e)) from None
+    finally:
+        for bar in bars:
+            bar.close()
+    if args.video:
+        from neatnc_mj.cli_render import render_run
+
+        render_run(out, out / "best.mp4")
+    print(_summary(result, out))
+
+
+def cmd_replay(args: argparse.Namespace) -> None:
+    from neatnc_mj.evolve import EvolveError, replay
+
+    try:
+        r = replay(args.run)
+    except EvolveError as e:
+        raise UserError(str(e)) from None
+    terms = ", ".join(f"{k} {v:.1f}" for k, v in r["terms"].items())
+    print(
+        f"winner of generation {r['generation']}: fitness {r['fitness']:.1f}, "
+        f"path {r['path_length']:.0f} cm, {'success' if r['success'] else 'no success'}, "
+        f"{'collided' if r['collided'] else 'no collision'}, {r['steps']} steps\n"
+        f"terms: {terms}"
+    )
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    s = sub.add_parser(
+        "evolve",
+        help="evolve a controller (NEAT-NC or vanilla NEAT) in a MuJoCo maze",
+        description="Evolve a controller in physics under the paper's rules. Defaults are the "
+        "paper's budget on the S maze: 10 generations of 50.",
+    )
+    s.add_argument("--maze", default="smaze", help="maze name or file (default: smaze)")
+    s.add_argument("--algo", default="neat-nc", help="neat-nc (cells, recurrent) or neat (radar)")
+    s.add_argument("--generations", type=int, default=10, help="generation budget (default 10)")
+    s.add_argument("--pop", type=int, default=50, help="population size (default 50)")
+    s.add_argument("--seed", type=int, default=0, help="seed of the run (default 0)")
+    s.add_argument("--out", help="run folder (default: runs/ALGO-MAZE-sSEED)")
+    s.add_argument("--config", help="your own neat-python INI instead of the shipped one")
+    s.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count(),
+        help=f"evaluation processes (default: all {os.cpu_count()} cores)",
+    )
+    s.add_argument("--resume", metavar="RUN", help="continue the run in folder RUN")
+    s.add_argument("--video", action="store_true", help="write the winner's video best.mp4")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_evolve)
+
+    s = sub.add_parser(
+        "replay",
+        help="re-run a run's winner in its world and print its metrics",
+        description="Re-run the winner of an evolution run with the movers it was scored with.",
+    )
+    s.add_argument("run", help="run folder")
+    s.set_defaults(func=cmd_replay)

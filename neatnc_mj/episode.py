@@ -1,0 +1,148 @@
+"""One episode in physics: networks drive robots, the fitness terms are summed, a trace is kept."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from neatnc_mj import fitness as fit
+from neatnc_mj.maze import Maze
+from neatnc_mj.sim import Simulator, State
+
+OBSERVATIONS = ("cells", "radar")
+
+
+class Policy(Protocol):
+    """Anything that maps one observation to two outputs (angular, linear)."""
+
+    def activate(self, inputs: Sequence[float]) -> Sequence[float]: ...
+
+
+@dataclass
+class Trace:
+    """What one agent did, step by step: enough to render the exact episode."""
+
+    poses: list[np.ndarray] = field(default_factory=list)
+    movers: list[np.ndarray] = field(default_factory=list)
+    cells: list[np.ndarray] = field(default_factory=list)
+    radar: list[np.ndarray] = field(default_factory=list)
+    fitness: list[float] = field(default_factory=list)
+
+    def add(self, s: State, i: int, fitness_so_far: float) -> None:
+        self.poses.append(s.pose[i].copy())
+        self.movers.append(s.movers.copy())
+        self.cells.append(s.cells[i].copy())
+        self.radar.append(s.radar[i].copy())
+        self.fitness.append(float(fitness_so_far))
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        return {
+            k: np.asarray(getattr(self, k))
+            for k in ("poses", "movers", "cells", "radar", "fitness")
+        }
+
+
+@dataclass
+class EpisodeResult:
+    """Per-agent outcome of one episode (arrays of n), fitness in paper units."""
+
+    fitness: np.ndarray
+    terms: dict[str, np.ndarray]
+    path_length: np.ndarray
+    arrived: np.ndarray
+    collided: np.ndarray
+    steps: np.ndarray
+    """Control steps each agent ran."""
+    agent_steps: int
+    traces: dict[int, Trace] = field(default_factory=dict)
+
+    def summary(self, i: int) -> dict[str, Any]:
+        """Metrics of agent ``i`` as plain numbers."""
+        return {
+            "fitness": float(self.fitness[i]),
+            "path_length": float(self.path_length[i]),
+            "success": bool(self.arrived[i]),
+            "collided": bool(self.collided[i]),
+            "steps": int(self.steps[i]),
+            "terms": {k: float(v[i]) for k, v in self.terms.items()},
+        }
+
+
+def run_episode(
+    sim: Simulator,
+    policies: Sequence[Policy],
+    observation: str,
+    phases: np.ndarray | None = None,
+    *,
+    max_steps: int = fit.EPISODE_STEPS,
+    record: Sequence[int] = (),
+) -> EpisodeResult:
+    """Drive ``sim``'s agents with ``policies`` (one each, reset by the caller) for one episode."""
+    if observation not in OBSERVATIONS:
+        raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
+    n = sim.n_agents
+    if len(policies) != n:
+        raise ValueError(f"need {n} policies, one per agent, got {len(policies)}")
+    maze = sim.maze
+    goal = np.asarray(maze.goal)
+    state = sim.reset(phases=phases)
+    total = fit.Fitness(n)
+    steps = np.zeros(n, dtype=np.int64)
+    traces = {i: Trace() for i in record}
+    for i, tr in traces.items():
+        tr.add(state, i, 0.0)
+    actions = np.zeros((n, 2))
+    for t in range(1, max_steps + 1):
+        idx = np.flatnonzero(~state.done)
+        if not len(idx):
+            break
+        obs = getattr(state, observation)
+        actions[:] = 0.0
+        for i in idx:
+            actions[i] = policies[i].activate(obs[i])
+        new = sim.step(actions)
+        terms = fit.step_terms(
+            state.pose[idx, :2],
+            new.pose[idx, :2],
+            actions[idx, 0],
+            t,
+            new.collided[idx],
+            new.arrived[idx],
+            goal,
+            maze.see_zone,
+        )
+        total.add(idx, terms)
+        steps[idx] += 1
+        state = new
+        if traces:
+            tot = total.total
+            for i, tr in traces.items():
+                if steps[i] == t:
+                    tr.add(state, i, tot[i])
+    return EpisodeResult(
+        fitness=total.total,
+        terms=total.sums,
+        path_length=state.path_length,
+        arrived=state.arrived,
+        collided=state.collided,
+        steps=steps,
+        agent_steps=int(steps.sum()),
+        traces=traces,
+    )
+
+
+def evaluate(
+    maze: Maze,
+    policies: Sequence[Policy],
+    observation: str,
+    phases: np.ndarray | None,
+    *,
+    max_steps: int = fit.EPISODE_STEPS,
+    record: Sequence[int] = (),
+) -> EpisodeResult:
+    """One episode of ``policies`` in a fresh simulator of ``maze``."""
+    with Simulator(maze, len(policies)) as sim:
+        return run_episode(sim, policies, observation, phases, max_steps=max_steps, record=record)

@@ -1,0 +1,412 @@
+"""NEAT-NC and vanilla NEAT on neat-python, every genome evaluated in MuJoCo physics.
+
+A generation: every genome drives its own robot for up to 1,000 control steps, all facing the
+same mover trajectories (phases drawn per generation from the run's world generator). The
+evaluation is split over worker processes; each agent is simulated alone, so the result does not
+depend on the number of workers. After every generation the whole evolutionary state (the
+population, species, innovation tracker, Python's and the world's RNG states, statistics) is
+checkpointed atomically, so a resumed run ends exactly as an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import copy
+import multiprocessing as mp
+import os
+import pickle
+import platform
+import random
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import neat
+import numpy as np
+
+from neatnc_mj import __version__
+from neatnc_mj.episode import EpisodeResult, evaluate
+from neatnc_mj.io import write_atomic, write_json, write_pickle
+from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
+
+
+class EvolveError(ValueError):
+    """A bad evolution request: unknown algorithm, bad config, an out folder in use."""
+
+
+@dataclass(frozen=True)
+class Algo:
+    """What an algorithm evolves: its shipped config and what its networks see."""
+
+    config: str
+    observation: str
+    n_inputs: int
+
+
+ALGOS = {
+    "neat-nc": Algo("neat-nc.ini", "cells", 21),
+    "neat": Algo("neat.ini", "radar", 8),
+}
+
+
+def default_config_path(algo: str) -> Path:
+    """The shipped neat-python INI of ``algo``."""
+    return Path(str(resources.files("neatnc_mj") / "configs" / check_algo(algo).config))
+
+
+def check_algo(algo: str) -> Algo:
+    if algo not in ALGOS:
+        raise EvolveError(f"unknown algorithm {algo!r}: choose one of {', '.join(ALGOS)}")
+    return ALGOS[algo]
+
+
+def load_config(algo: str, path: str | Path | None = None, pop: int | None = None) -> neat.Config:
+    """Load and check a neat-python config for ``algo`` (the shipped one if ``path`` is None)."""
+    spec = check_algo(algo)
+    p = Path(path) if path is not None else default_config_path(algo)
+    if not p.is_file():
+        raise EvolveError(f"config file {p} does not exist")
+    try:
+        cfg = neat.Config(
+            neat.DefaultGenome,
+            neat.DefaultReproduction,
+            neat.DefaultSpeciesSet,
+            neat.DefaultStagnation,
+            str(p),
+        )
+    except Exception as e:  # neat-python raises bare Exception, RuntimeError, NameError, ...
+        msg = " ".join(str(e).split()) or type(e).__name__
+        raise EvolveError(f"config {p} is rejected by neat-python: {msg}") from None
+    g = cfg.genome_config
+    if g.num_inputs != spec.n_inputs:
+        raise EvolveError(
+            f"config {p} has num_inputs = {g.num_inputs}, but {algo} feeds {spec.n_inputs} "
+            f"inputs ({spec.observation}); set num_inputs = {spec.n_inputs}"
+        )
+    if g.num_outputs != 2:
+        raise EvolveError(
+            f"config {p} has num_outputs = {g.num_outputs}; the robot needs 2 (angular, linear)"
+        )
+    if pop is not None:
+        if pop < 2:
+            raise EvolveError(f"--pop must be at least 2, got {pop}")
+        cfg.pop_size = pop
+    return cfg
+
+
+def make_net(genome: Any, config: neat.Config) -> Any:
+    """The phenotype: recurrent (NEAT-NC) or feed-forward (vanilla NEAT), as the config says."""
+    if config.genome_config.feed_forward:
+        return neat.nn.FeedForwardNetwork.create(genome, config)
+    return neat.nn.RecurrentNetwork.create(genome, config)
+
+
+# ---------------------------------------------------------------- evaluation
+
+_WORKER_CONFIGS: dict[tuple[str, str], neat.Config] = {}
+
+
+def _worker_config(algo: str, path: str) -> neat.Config:
+    key = (algo, path)
+    if key not in _WORKER_CONFIGS:
+        _WORKER_CONFIGS[key] = load_config(algo, path)
+    return _WORKER_CONFIGS[key]
+
+
+def evaluate_genomes(
+    maze: Maze,
+    algo: str,
+    config_path: str,
+    genomes: Sequence[Any],
+    phases: np.ndarray,
+    record: Sequence[int] = (),
+) -> EpisodeResult:
+    """One episode of ``genomes`` in ``maze`` (runs in a worker process or in-process)."""
+    cfg = _worker_config(algo, config_path)
+    nets = [make_net(g, cfg) for g in genomes]
+    return evaluate(maze, nets, ALGOS[algo].observation, phases, record=record)
+
+
+def _eval_task(args: tuple) -> EpisodeResult:
+    return evaluate_genomes(*args)
+
+
+def merge(parts: Sequence[EpisodeResult]) -> EpisodeResult:
+    """Concatenate the results of consecutive chunks of a population."""
+    cat = np.concatenate
+    return EpisodeResult(
+        fitness=cat([p.fitness for p in parts]),
+        terms={k: cat([p.terms[k] for p in parts]) for k in parts[0].terms},
+        path_length=cat([p.path_length for p in parts]),
+        arrived=cat([p.arrived for p in parts]),
+        collided=cat([p.collided for p in parts]),
+        steps=cat([p.steps for p in parts]),
+        agent_steps=sum(p.agent_steps for p in parts),
+    )
+
+
+class Evaluator:
+    """Evaluates a population in physics, split over ``workers`` processes."""
+
+    def __init__(self, maze: Maze, algo: str, config_path: str, workers: int = 1) -> None:
+        if workers < 1:
+            raise EvolveError(f"--workers must be at least 1, got {workers}")
+        self.maze, self.algo, self.config_path, self.workers = maze, algo, config_path, workers
+        self._pool = mp.get_context("spawn").Pool(workers) if workers > 1 else None
+
+    def __call__(self, genomes: Sequence[Any], phases: np.ndarray) -> EpisodeResult:
+        chunks = [list(c) for c in np.array_split(np.arange(len(genomes)), self.workers) if len(c)]
+        tasks = [
+            (self.maze, self.algo, self.config_path, [genomes[i] for i in c], phases)
+            for c in chunks
+        ]
+        if self._pool is None:
+            return merge([_eval_task(t) for t in tasks])
+        return merge(self._pool.map(_eval_task, tasks))
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+
+
+# ---------------------------------------------------------------- the run
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """What defines a run (stored in ``run.json``)."""
+
+    maze: str
+    algo: str = "neat-nc"
+    generations: int = 10
+    pop: int = 50
+    seed: int = 0
+
+
+def versions() -> dict[str, str]:
+    """Versions of what produced a result."""
+    return {
+        "neatnc_mj": __version__,
+        "python": platform.python_version(),
+        "mujoco": mujoco.__version__,
+        "neat-python": getattr(neat, "__version__", "2.0.0"),
+        "numpy": np.__version__,
+    }
+
+
+def _run_files(out: Path) -> dict[str, Path]:
+    names = ("run.json", "maze.json", "config.ini", "checkpoint.pkl", "stats.json", "result.json")
+    return {n: out / n for n in names}
+
+
+@dataclass
+class Progress:
+    """What a progress display gets after each generation."""
+
+    generation: int
+    """Generations done."""
+    generations: int
+    stats: dict[str, Any] | None
+    """Statistics of the generation just done (None before the first)."""
+
+
+def evolve(
+    spec: RunSpec | None,
+    out: str | Path,
+    *,
+    config: str | Path | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    on_generation: Callable[[Progress], None] | None = None,
+) -> dict[str, Any]:
+    """Run (or resume) an evolution in folder ``out`` and return its result record."""
+    out = Path(out)
+    files = _run_files(out)
+    workers = workers or os.cpu_count() or 1
+    if resume:
+        if not files["run.json"].is_file():
+            raise EvolveError(f"{out} holds no run to resume (no run.json)")
+        import json
+
+        stored = json.loads(files["run.json"].read_text())
+        spec = RunSpec(**stored["spec"])
+        maze = maze_from_dict(json.loads(files["maze.json"].read_text()), str(files["maze.json"]))
+        if files["result.json"].is_file():
+            return json.loads(files["result.json"].read_text())
+        ckpt = pickle.loads(files["checkpoint.pkl"].read_bytes())
+    else:
+        assert spec is not None
+        if spec.generations < 1:
+            raise EvolveError(f"--generations must be at least 1, got {spec.generations}")
+        maze = resolve_maze(spec.maze)
+        cfg = load_config(spec.algo, config, spec.pop)  # check before touching the disk
+        if out.exists() and any(out.iterdir()):
+            raise EvolveError(
+                f"{out} already holds files (another run?): resume it with --resume {out}, "
+                "or choose an empty --out"
+            )
+        out.mkdir(parents=True, exist_ok=True)
+        src = Path(config) if config is not None else default_config_path(spec.algo)
+        text = src.read_text()
+        write_atomic(files["config.ini"], text)
+        write_json(files["maze.json"], maze.to_dict())
+        ckpt = None
+    cfg = load_config(spec.algo, files["config.ini"], spec.pop)
+    if ckpt is None:
+        population = neat.Population(cfg, seed=spec.seed)  # seeds Python's random
+        world = np.random.default_rng(np.random.SeedSequence([spec.seed, 0x6E63]))
+        ckpt = {
+            "generation": 0,
+            "population": population,
+            "random": random.getstate(),
+            "world": world.bit_generator.state,
+            "history": [],
+            "agent_steps": 0,
+            "wall_time_s": 0.0,
+            "best": None,
+            "done": False,
+        }
+        _save_checkpoint(files, spec, ckpt)
+    return _loop(spec, maze, cfg, files, ckpt, workers, on_generation)
+
+
+def _save_checkpoint(files: dict[str, Path], spec: RunSpec, ckpt: dict[str, Any]) -> None:
+    write_json(files["run.json"], {"spec": asdict(spec), "versions": versions()})
+    write_pickle(files["checkpoint.pkl"], ckpt)
+    write_json(files["stats.json"], ckpt["history"])
+
+
+def _loop(
+    spec: RunSpec,
+    maze: Maze,
+    cfg: neat.Config,
+    files: dict[str, Path],
+    ckpt: dict[str, Any],
+    workers: int,
+    on_generation: Callable[[Progress], None] | None,
+) -> dict[str, Any]:
+    pop: neat.Population = ckpt["population"]
+    pop.config = cfg
+    random.setstate(ckpt["random"])
+    world = np.random.default_rng()
+    world.bit_generator.state = ckpt["world"]
+    evaluator = Evaluator(maze, spec.algo, str(files["config.ini"]), workers)
+    if on_generation is not None:
+        on_generation(Progress(ckpt["generation"], spec.generations, ckpt.get("last")))
+    try:
+        while not ckpt["done"]:
+            t0 = time.perf_counter()
+            gen = ckpt["generation"]
+            phases = world.uniform(0.0, 2 * np.pi, len(maze.movers))
+            items = list(pop.population.items())
+            res = evaluator([g for _, g in items], phases)
+            best_i = 0
+            for i, (_, g) in enumerate(items):
+                g.fitness = float(res.fitness[i])
+                if g.fitness > items[best_i][1].fitness:
+                    best_i = i
+            best = items[best_i][1]
+            if ckpt["best"] is None or best.fitness > ckpt["best"]["fitness"]:
+                ckpt["best"] = {
+                    "genome": copy.deepcopy(best),
+                    "fitness": best.fitness,
+                    "phases": phases.tolist(),
+                    "generation": gen,
+                    **{k: v for k, v in res.summary(best_i).items() if k != "fitness"},
+                }
+            ckpt["agent_steps"] += res.agent_steps
+            solved = best.fitness >= cfg.fitness_threshold
+            last = solved or gen + 1 >= spec.generations
+            if not last:
+                pop.population = pop.reproduction.reproduce(
+                    cfg, pop.species, cfg.pop_size, pop.generation
+                )
+                if not pop.species.species:
+                    raise EvolveError(
+                        f"complete extinction at generation {gen}: raise max_stagnation or "
+                        "set reset_on_extinction = True in the config"
+                    )
+                pop.species.speciate(cfg, pop.population, pop.generation)
+                pop.generation += 1
+            ckpt["wall_time_s"] += time.perf_counter() - t0
+            stats = {
+                "generation": gen,
+                "best_fitness": best.fitness,
+                "mean_fitness": float(np.mean(res.fitness)),
+                "species": len(pop.species.species),
+                "arrived": int(res.arrived.sum()),
+                "collided": int(res.collided.sum()),
+                "best": res.summary(best_i),
+                "agent_steps": res.agent_steps,
+                "wall_time_s": ckpt["wall_time_s"],
+            }
+            ckpt["history"].append(stats)
+            ckpt["last"] = stats
+            ckpt["generation"] = gen + 1
+            ckpt["random"] = random.getstate()
+            ckpt["world"] = world.bit_generator.state
+            ckpt["done"] = last
+            _save_checkpoint(files, spec, ckpt)
+            if on_generation is not None:
+                on_generation(Progress(gen + 1, spec.generations, stats))
+    finally:
+        evaluator.close()
+    return _finish(spec, cfg, files, ckpt)
+
+
+def _finish(
+    spec: RunSpec, cfg: neat.Config, files: dict[str, Path], ckpt: dict[str, Any]
+) -> dict[str, Any]:
+    from neat.export import export_network_json
+
+    out = files["run.json"].parent
+    best = ckpt["best"]
+    winner = {k: v for k, v in best.items()}
+    write_pickle(out / "winner.pkl", winner)
+    net = make_net(best["genome"], cfg)
+    write_atomic(
+        out / "winner.json",
+        export_network_json(
+            net, metadata={"fitness": best["fitness"], "generation": best["generation"]}
+        ),
+    )
+    last = ckpt["last"]["best"]
+    result = {
+        "algo": spec.algo,
+        "maze": spec.maze,
+        "seed": spec.seed,
+        "pop": cfg.pop_size,
+        "best_fitness": best["fitness"],
+        "path_length": last["path_length"],
+        "success": last["success"],
+        "final_best_fitness": last["fitness"],
+        "wall_time_s": ckpt["wall_time_s"],
+        "generations": ckpt["generation"],
+        "agent_steps": ckpt["agent_steps"],
+        "solved": best["fitness"] >= cfg.fitness_threshold,
+        "versions": versions(),
+    }
+    write_json(files["result.json"], result)
+    return result
+
+
+def replay(run: str | Path) -> dict[str, Any]:
+    """Re-run a finished run's winner in its world, with the movers it was scored with."""
+    import json
+
+    out = Path(run)
+    files = _run_files(out)
+    if not (out / "winner.pkl").is_file() or not files["run.json"].is_file():
+        raise EvolveError(f"{out} is not a finished run (no winner.pkl / run.json)")
+    spec = RunSpec(**json.loads(files["run.json"].read_text())["spec"])
+    maze = maze_from_dict(json.loads(files["maze.json"].read_text()), str(files["maze.json"]))
+    winner = pickle.loads((out / "winner.pkl").read_bytes())
+    res = evaluate_genomes(
+        maze, spec.algo, str(files["config.ini"]), [winner["genome"]], np.array(winner["phases"])
+    )
+    return {"generation": winner["generation"], **res.summary(0)}

@@ -1,0 +1,104 @@
+"""The paper's five fitness terms, per step, in paper units (cm, steps), as small pure functions.
+
+``Fitness`` accumulates them for a population over an episode; its named sums add up to the
+fitness (``Fitness.total``), and the same per-step terms are the Gymnasium env's reward.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+CM = 100.0
+"""Metres -> paper px (cm)."""
+SEE_ZONE_BONUS = 10.0
+SEE_ZONE_HALF_BOX = 0.05
+"""Half side (m) of the agent's 10 x 10 px box tested against the see zone."""
+SMOOTHNESS = 0.05
+GOAL_BONUS = 5000.0
+GOAL_TIME_BONUS = 5.0
+COLLISION_PENALTY = -100.0
+EPISODE_STEPS = 1000
+TERMS = ("displacement", "see_zone", "smoothness", "goal", "collision")
+
+
+def displacement(prev: np.ndarray, cur: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """Progress towards the goal (cm): ``(P_t - P_{t-1}) . (G - P_{t-1}) / |G - P_{t-1}|``.
+
+    Positions in metres, (..., 2); zero where the agent stands on the goal centre.
+    """
+    to_goal = np.asarray(goal) - prev
+    norm = np.linalg.norm(to_goal, axis=-1)
+    dot = np.sum((cur - prev) * to_goal, axis=-1)
+    return CM * np.divide(dot, norm, out=np.zeros_like(norm), where=norm > 0)
+
+
+def in_see_zone(pos: np.ndarray, zone: tuple[float, float, float, float]) -> np.ndarray:
+    """Whether the agent's 10 x 10 px box around ``pos`` (m) overlaps the zone (x0, y0, x1, y1)."""
+    x0, y0, x1, y1 = zone
+    h = SEE_ZONE_HALF_BOX
+    x, y = pos[..., 0], pos[..., 1]
+    return (x + h > x0) & (x - h < x1) & (y + h > y0) & (y - h < y1)
+
+
+def see_zone(pos: np.ndarray, zone: tuple[float, float, float, float]) -> np.ndarray:
+    """+10 on every step the agent is inside the see zone."""
+    return np.where(in_see_zone(pos, zone), SEE_ZONE_BONUS, 0.0)
+
+
+def smoothness(out0: np.ndarray) -> np.ndarray:
+    """-0.05 x |out0|, the raw angular output of the network."""
+    return -SMOOTHNESS * np.abs(out0)
+
+
+def goal(t: int | np.ndarray) -> np.ndarray:
+    """+5000 + 5 x (1000 - t), once, at the step t (1-based) the goal is reached."""
+    return GOAL_BONUS + GOAL_TIME_BONUS * (EPISODE_STEPS - np.asarray(t, dtype=np.float64))
+
+
+def collision() -> float:
+    """-100 once, at the step the agent collides; then it stops."""
+    return COLLISION_PENALTY
+
+
+def step_terms(
+    prev: np.ndarray,
+    cur: np.ndarray,
+    out0: np.ndarray,
+    t: int,
+    collided: np.ndarray,
+    arrived: np.ndarray,
+    goal_pos: np.ndarray,
+    zone: tuple[float, float, float, float],
+) -> dict[str, np.ndarray]:
+    """The five terms of one step for agents that were running before it (arrays of n)."""
+    n = len(cur)
+    return {
+        "displacement": displacement(prev, cur, goal_pos),
+        "see_zone": see_zone(cur, zone),
+        "smoothness": smoothness(out0),
+        "goal": np.where(arrived, goal(t), 0.0) * np.ones(n),
+        "collision": np.where(collided, collision(), 0.0),
+    }
+
+
+@dataclass
+class Fitness:
+    """Named fitness sums of ``n`` agents over one episode."""
+
+    n: int
+    sums: dict[str, np.ndarray] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.sums = {k: np.zeros(self.n) for k in TERMS}
+
+    def add(self, idx: np.ndarray, terms: dict[str, np.ndarray]) -> None:
+        """Add one step's terms of agents ``idx``."""
+        for k in TERMS:
+            self.sums[k][idx] += terms[k]
+
+    @property
+    def total(self) -> np.ndarray:
+        """(n,) fitness: the sum of the five terms."""
+        return sum(self.sums[k] for k in TERMS)

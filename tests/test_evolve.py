@@ -1,0 +1,147 @@
+"""Evolution in physics: reproducible, worker-independent, resumable, improving, and strict."""
+
+from __future__ import annotations
+
+import json
+import pickle
+from pathlib import Path
+
+import pytest
+
+from neatnc_mj.cli import main
+from neatnc_mj.evolve import EvolveError, Progress, RunSpec, evolve, load_config, replay
+
+TINY = RunSpec(maze="smaze", algo="neat-nc", generations=2, pop=6, seed=3)
+
+
+def comparable(run: Path) -> dict:
+    result = json.loads((run / "result.json").read_text())
+    result.pop("wall_time_s")
+    stats = json.loads((run / "stats.json").read_text())
+    for s in stats:
+        s.pop("wall_time_s")
+    winner = pickle.loads((run / "winner.pkl").read_bytes())
+    genome = winner.pop("genome")
+    conns = sorted((k, c.weight, c.enabled) for k, c in genome.connections.items())
+    nodes = sorted((k, n.bias, n.activation) for k, n in genome.nodes.items())
+    return {"result": result, "stats": stats, "winner": winner, "genome": (conns, nodes)}
+
+
+def test_same_seed_same_run_with_1_or_2_workers(tmp_path: Path) -> None:
+    a = evolve(TINY, tmp_path / "a", workers=1)
+    evolve(TINY, tmp_path / "b", workers=1)
+    evolve(TINY, tmp_path / "c", workers=2)
+    assert comparable(tmp_path / "a") == comparable(tmp_path / "b") == comparable(tmp_path / "c")
+    assert a["generations"] == 2 and a["agent_steps"] > 0
+    for key in ("best_fitness", "path_length", "success", "wall_time_s", "seed", "versions"):
+        assert key in a
+    other = evolve(RunSpec("smaze", "neat-nc", 2, 6, seed=4), tmp_path / "d", workers=1)
+    assert other["best_fitness"] != a["best_fitness"]
+    # the winner replays to the same fitness in the same world
+    assert replay(tmp_path / "a")["fitness"] == pytest.approx(a["best_fitness"], abs=1e-9)
+    assert (tmp_path / "a" / "winner.json").is_file()
+    assert (tmp_path / "a" / "config.ini").read_text().startswith("# NEAT-NC")
+
+
+def test_interrupted_and_resumed_run_ends_identical(tmp_path: Path) -> None:
+    spec = RunSpec(maze="dynamic", algo="neat", generations=3, pop=6, seed=5)
+    evolve(spec, tmp_path / "whole", workers=1)
+
+    def stop_after_first(p: Progress) -> None:
+        if p.generation == 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        evolve(spec, tmp_path / "cut", workers=1, on_generation=stop_after_first)
+    assert not (tmp_path / "cut" / "result.json").exists()
+    assert len(json.loads((tmp_path / "cut" / "stats.json").read_text())) == 1
+    evolve(None, tmp_path / "cut", workers=1, resume=True)
+    assert comparable(tmp_path / "whole") == comparable(tmp_path / "cut")
+
+
+def test_a_short_evolution_improves_fitness(tmp_path: Path) -> None:
+    evolve(RunSpec("smaze", "neat-nc", generations=4, pop=12, seed=1), tmp_path / "r", workers=2)
+    stats = json.loads((tmp_path / "r" / "stats.json").read_text())
+    best = [s["best_fitness"] for s in stats]
+    # no movers in the S maze, so an elite scores the same again: best never drops
+    assert all(b >= a for a, b in zip(best, best[1:], strict=False))
+    assert best[-1] > best[0]
+
+
+def test_shipped_configs_hold_the_paper_values() -> None:
+    nc = load_config("neat-nc")
+    g = nc.genome_config
+    assert (nc.pop_size, nc.fitness_threshold) == (50, 10000)
+    assert (g.num_inputs, g.num_outputs, g.num_hidden, g.feed_forward) == (21, 2, 0, False)
+    assert g.initial_connection == "partial_direct" and g.connection_fraction == 0.5
+    assert (g.conn_add_prob, g.conn_delete_prob, g.node_add_prob, g.node_delete_prob) == (
+        0.5,
+        0.2,
+        0.2,
+        0.2,
+    )
+    assert nc.reproduction_config.elitism == 4
+    assert nc.stagnation_config.max_stagnation == 20
+    assert nc.stagnation_config.species_elitism == 2
+    assert nc.species_set_config.compatibility_threshold == 3.0
+    v = load_config("neat")
+    assert (v.genome_config.num_inputs, v.genome_config.feed_forward) == (8, True)
+    assert v.reproduction_config.elitism == 3
+    assert (v.genome_config.conn_delete_prob, v.genome_config.node_delete_prob) == (0.3, 0.1)
+
+
+def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
+    code = main(args)
+    err = capsys.readouterr().err.strip().splitlines()
+    return code, err[-1] if err else ""
+
+
+def test_bad_inputs_get_one_clear_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = str(tmp_path / "run")
+    code, msg = run_cli(["evolve", "--maze", "moon", "--out", out], capsys)
+    assert code == 2 and "unknown maze 'moon'" in msg
+    code, msg = run_cli(["evolve", "--algo", "ppo", "--out", out], capsys)
+    assert code == 2 and "unknown algorithm 'ppo'" in msg
+    bad = tmp_path / "bad.ini"
+    bad.write_text("[NEAT]\npop_size = lots\n")
+    code, msg = run_cli(["evolve", "--config", str(bad), "--out", out], capsys)
+    assert code == 2 and "rejected by neat-python" in msg
+    code, msg = run_cli(["evolve", "--config", str(tmp_path / "none.ini"), "--out", out], capsys)
+    assert code == 2 and "does not exist" in msg
+    eight = tmp_path / "eight.ini"
+    eight.write_text(load_config_text("neat"))
+    code, msg = run_cli(
+        ["evolve", "--algo", "neat-nc", "--config", str(eight), "--out", out], capsys
+    )
+    assert code == 2 and "num_inputs = 8" in msg and "set num_inputs = 21" in msg
+    code, msg = run_cli(["evolve", "--pop", "1", "--out", out], capsys)
+    assert code == 2 and "--pop" in msg
+    assert not Path(out).exists()  # nothing half-written
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    code, msg = run_cli(["evolve", "--out", str(tmp_path / "other")], capsys)
+    assert code == 2 and "already holds files" in msg
+    code, msg = run_cli(["evolve", "--resume", str(tmp_path / "other")], capsys)
+    assert code == 2 and "no run to resume" in msg
+    code, msg = run_cli(["replay", str(tmp_path / "nothing")], capsys)
+    assert code == 2 and "not a finished run" in msg
+    with pytest.raises(EvolveError, match="--generations"):
+        evolve(RunSpec("smaze", generations=0), tmp_path / "g0")
+
+
+def load_config_text(algo: str) -> str:
+    from neatnc_mj.evolve import default_config_path
+
+    return default_config_path(algo).read_text()
+
+
+def test_cli_evolve_and_replay(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "cli"
+    code = main(
+        ["evolve", "--generations", "1", "--pop", "4", "--seed", "2", "--out", str(out), "--quiet"]
+    )
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "best      fitness" in text and str(out) in text
+    assert main(["replay", str(out)]) == 0
+    assert "winner of generation 0" in capsys.readouterr().out
