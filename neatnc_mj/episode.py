@@ -144,5 +144,5 @@ def evaluate(
     record: Sequence[int] = (),
 ) -> EpisodeResult:
     """One episode of ``policies`` in a fresh simulator of ``maze``."""
-    with Simulator(maze, len(policies)) as sim:
+    with Simulator(maze, len(policies), observe=(observation,)) as sim:
         return run_episode(sim, policies, observation, phases, max_steps=max_steps, record=record)

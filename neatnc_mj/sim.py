@@ -79,11 +79,18 @@ class Simulator:
         sensor_radius: float = 1.0,
         timestep: float = TIMESTEP,
         threads: int = 1,
+        observe: tuple[str, ...] = ("cells", "radar"),
     ) -> None:
         if n_agents < 1:
             raise ValueError(f"n_agents must be >= 1, got {n_agents}")
         if threads < 1:
             raise ValueError(f"threads must be >= 1, got {threads}")
+        unknown = set(observe) - {"cells", "radar"}
+        if unknown or not observe:
+            raise ValueError(f"observe must name 'cells' and/or 'radar', got {observe!r}")
+        self.observe = tuple(observe)
+        self._want_cells = "cells" in observe
+        self._want_radar = "radar" in observe
         k = CONTROL_DT / timestep
         if not (timestep > 0 and abs(k - round(k)) < 1e-9):
             raise ValueError(f"timestep must divide the 0.1 s control step, got {timestep}")
@@ -248,23 +255,31 @@ class Simulator:
         if len(self._phase):
             d.mocap_pos[:] = self._mocap(self._phase).reshape(-1, 3)
         raw = np.empty((len(idx), 8))
-        vec, pnt, dist = self.fan.prepare(poses)
+        cells, radar = self._want_cells, self._want_radar
+        if cells:
+            vec, pnt, dist = self.fan.prepare(poses)
         for j, i in enumerate(idx):
-            mujoco.mj_setState(m, d, st[j], _STATE)
-            mujoco.mj_kinematics(m, d)
-            if not known_hit[j]:
-                # a touch that began in the step's last substep shows only in the final state
-                mujoco.mj_collision(m, d)
-            mujoco.mj_sensorPos(m, d)
-            if not known_hit[j] and d.sensordata[hit] > 0:
-                self._collided[i] = True
-            raw[j] = d.sensordata[a0 : a0 + 8]
-            self.fan.cast_one(d, pnt[j], vec[j], dist[j])
-        self._radar[idx] = radar_from_sensordata(raw)
-        self._points[idx] = self.fan.points(poses, vec, dist)
-        self._cells[idx] = cells_mod.encode_batch(
-            poses, self._speed[idx], self._goal, self._points[idx], radius=self.sensor_radius
-        )
+            check = not known_hit[j]
+            if check or radar:
+                mujoco.mj_setState(m, d, st[j], _STATE)
+                mujoco.mj_kinematics(m, d)
+                if check:
+                    # a touch that began in the step's last substep shows only in the final state
+                    mujoco.mj_collision(m, d)
+                mujoco.mj_sensorPos(m, d)  # the contact sensor and the rangefinders
+                if check and d.sensordata[hit] > 0:
+                    self._collided[i] = True
+                raw[j] = d.sensordata[a0 : a0 + 8]
+            if cells:
+                # the fan sees only walls and movers, never this robot: no per-agent state needed
+                self.fan.cast_one(d, pnt[j], vec[j], dist[j])
+        if radar:
+            self._radar[idx] = radar_from_sensordata(raw)
+        if cells:
+            self._points[idx] = self.fan.points(poses, vec, dist)
+            self._cells[idx] = cells_mod.encode_batch(
+                poses, self._speed[idx], self._goal, self._points[idx], radius=self.sensor_radius
+            )
 
     def state(self) -> State:
         """A copy of the current state of every agent."""
