@@ -12,10 +12,16 @@ import numpy as np
 from neatnc_mj.robot import N_RADAR, RADAR_RANGE, SENSOR_HEIGHT
 from neatnc_mj.world import GROUP_OBSTACLE, ROBOT_PREFIX
 
-N_RAYS = 72
-"""Default rays in the fan: 5 degrees apart, so at R = 1 m neighbouring rays are 8.7 cm apart,
-under half the thinnest wall (20 cm) and under a third of the smallest mover (30 cm); see
-``tests/test_sensors.py::test_default_fan_matches_dense_fan``."""
+N_RAYS = 40
+"""Default rays in the fan: 9 degrees apart, a multiple of 8 so that fan ray 5k runs along radar
+ray k. At R = 1 m neighbouring rays are 15.7 cm apart, finer than the paper's own obstacle
+sampling (wall points every 20 cm) anywhere within R, and a mover (30 cm or more across) within
+R is always hit. What a fan can miss is a border cell that a wall or mover enters by a sliver
+narrower than one ray spacing: the default fan lights only cells a 1440-ray fan lights, and every
+cell it misses is such a sliver (``tests/test_sensors.py::test_default_fan_misses_only_slivers``).
+Over 300 random free poses per paper maze the border grid equals the 1440-ray fan's for 71-80%
+of poses (smaze 75%, dynamic 80%, zigzag 71%); 72 rays give 84-88% at 1.5 x the cost, and ~99%
+takes ~720 rays, 7 x the physics. 40 rays cost about 20 us per agent-step (0.5 us a ray)."""
 
 
 class RayFan:

@@ -235,8 +235,9 @@ class Simulator:
     def place(self, i: int, x: float, y: float, heading: float) -> State:
         """Put agent ``i`` at ``(x, y)`` facing ``heading`` (rad) and sense again (for tests).
 
-        Only the planar position and the yaw quaternion of the state are written; the movers
-        stay at the current phases (``_phase``).
+        Only the planar position and the orientation (set to a pure yaw) are written; height,
+        velocities and time are kept, the movers stay at the current ``_phase``, and a pose that
+        touches a wall or mover sets ``collided``.
         """
         q = self._qpos
         self._state[i, q : q + 2] = x, y
