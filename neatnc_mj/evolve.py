@@ -344,6 +344,7 @@ def _loop(
                 "best": res.summary(best_i),
                 "agent_steps": res.agent_steps,
                 "wall_time_s": ckpt["wall_time_s"],
+                "phases": phases.tolist(),
             }
             ckpt["history"].append(stats)
             ckpt["last"] = stats
