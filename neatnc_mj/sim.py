@@ -127,6 +127,12 @@ class Simulator:
         self._cells = np.zeros((n, cells_mod.N_CELLS))
         self._radar = np.ones((n, 8))
         self._points = np.full((n, n_rays, 2), np.nan)
+        k, nm = self.substeps, len(maze.movers)
+        self._frac = np.arange(1, k + 1) / k
+        self._mocap_buf = np.full((k, nm, 3), MOVER_HEIGHT / 2)
+        self._ctrl = np.zeros((n, k, 2 + 3 * nm))
+        self._out_state = np.zeros((n, k, self._nstate))
+        self._out_sens = np.zeros((n, k, m.nsensordata))
         self.t = 0
 
     def close(self) -> None:
@@ -188,25 +194,41 @@ class Simulator:
             raise ValueError("actions must be finite numbers (got NaN or inf)")
         k, nm = self.substeps, len(self._phase)
         running = np.flatnonzero(~(self._collided | self._arrived))
-        frac = np.arange(1, k + 1) / k
-        # movers glide along their formula during the step and end exactly on it
-        mocap = self._mocap(self._phase[None, :] + frac[:, None] * self._mv[None, :, 5])
-        self._phase = self._phase + self._mv[:, 5]
+        r = len(running)
+        if r:
+            ctrl = self._ctrl[:r]
+            if nm:
+                # movers glide along their formula during the step and end exactly on it
+                ph = self._phase[None, :] + self._frac[:, None] * self._mv[None, :, 5]
+                path = self._mocap_buf
+                path[:, :, 0] = self._mv[:, 0] + np.sin(ph) * self._mv[:, 3]
+                path[:, :, 1] = self._mv[:, 1] + np.cos(ph) * self._mv[:, 4]
+                ctrl[:, :, 2:] = path.reshape(k, -1)
+            v, omega = commands(a[running])
+            wl, wr = wheel_speeds(v, omega)
+            ctrl[:, :, 0] = wl[:, None]
+            ctrl[:, :, 1] = wr[:, None]
+            states, sens = self._out_state[:r], self._out_sens[:r]
+            start = self._state[running]
+            self._rollout.rollout(
+                [self.model] * r,
+                self._threads,
+                start,
+                ctrl,
+                control_spec=_CONTROL,
+                skip_checks=True,
+                nstep=k,
+                state=states,
+                sensordata=sens,
+            )
+        if nm:
+            self._phase = self._phase + self._mv[:, 5]
         self.t += 1
-        if not len(running):
+        if not r:
             return self.state()
-        v, omega = commands(a[running])
-        wl, wr = wheel_speeds(v, omega)
-        ctrl = np.empty((len(running), k, 2 + 3 * nm))
-        ctrl[:, :, 0] = wl[:, None]
-        ctrl[:, :, 1] = wr[:, None]
-        ctrl[:, :, 2:] = mocap[None]
-        states, sens = self._rollout.rollout(
-            self.model, self._threads, self._state[running], ctrl, control_spec=_CONTROL, nstep=k
-        )
         t_end = states[:, -1, 0]
-        expect = self._state[running, 0] + k * self.model.opt.timestep
-        if not (np.isfinite(states[:, -1]).all() and np.allclose(t_end, expect, atol=1e-9)):
+        expect = start[:, 0] + k * self.model.opt.timestep
+        if np.abs(t_end - expect).max() > 1e-9 or not np.isfinite(states[:, -1]).all():
             bad = running[~np.isclose(t_end, expect, atol=1e-9)]
             raise SimulationError(
                 f"MuJoCo diverged (and reset) for agent(s) {bad.tolist()} at control step "

@@ -1,0 +1,79 @@
+"""``neatnc train-ppo``: the paper's PPO baseline."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from neatnc_mj.cli import UserError
+
+
+def cmd_train_ppo(args: argparse.Namespace) -> None:
+    from tqdm import tqdm
+
+    from neatnc_mj.ppo import PPOError, PPOSpec, train_ppo
+
+    if args.resume:
+        out, spec = Path(args.resume), None
+    else:
+        spec = PPOSpec(args.maze, args.steps, args.seed, args.observation, args.n_steps)
+        out = Path(args.out or f"runs/ppo-{Path(str(args.maze)).stem}-s{args.seed}")
+    bars: list[tqdm] = []
+
+    def on_progress(done: int, total: int) -> None:
+        if not bars:
+            bars.append(
+                tqdm(
+                    total=total,
+                    initial=done,
+                    unit="step",
+                    desc=f"ppo {out.name}",
+                    file=sys.stderr,
+                    disable=args.quiet,
+                    mininterval=0.5,
+                )
+            )
+        bars[0].update(min(done, total) - bars[0].n)
+
+    try:
+        r = train_ppo(spec, out, resume=bool(args.resume), on_progress=on_progress)
+    except PPOError as e:
+        raise UserError(str(e)) from None
+    finally:
+        for b in bars:
+            b.close()
+    ok = "reached the goal" if r["success"] else "did not reach the goal"
+    print(
+        f"run       {out}\n"
+        f"task      ppo on {r['maze']}, seed {r['seed']}, {r['agent_steps']:,} steps, "
+        f"{r['episodes']} episodes\n"
+        f"final     deterministic policy: fitness {r['best_fitness']:.1f}, {ok}, "
+        f"path {r['path_length']:.0f} cm\n"
+        f"cost      {r['wall_time_s']:.1f} s ({r['agent_steps'] / max(r['wall_time_s'], 1e-9):,.0f}"
+        f" steps/s)\n"
+        f"files     {out}/result.json, model.zip, checkpoint.zip"
+    )
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    s = sub.add_parser(
+        "train-ppo",
+        help="train the paper's PPO baseline (Stable-Baselines3) in a MuJoCo maze",
+        description="Train PPO with the paper's settings (MLP [128, 128], gamma 1, GAE lambda 1, "
+        "n_steps 4096, batch 128, lr 3e-4) on the radar observation.",
+    )
+    s.add_argument("--maze", default="smaze", help="maze name or file (default: smaze)")
+    s.add_argument("--steps", type=int, default=500_000, help="training steps (default 500000)")
+    s.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    s.add_argument("--out", help="run folder (default: runs/ppo-MAZE-sSEED)")
+    s.add_argument(
+        "--observation",
+        default="radar",
+        choices=["radar", "cells"],
+        help="radar (the paper's) or cells",
+    )
+    s.add_argument("--n-steps", type=int, default=4096, help="rollout length (paper: 4096)")
+    s.add_argument("--resume", metavar="RUN", help="continue the PPO run in folder RUN")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_train_ppo)

@@ -1,0 +1,140 @@
+"""A Gymnasium env: one robot in the same MuJoCo maze world as evolution."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from neatnc_mj import cells as cells_mod
+from neatnc_mj import fitness as fit
+from neatnc_mj.maze import Maze, resolve_maze
+from neatnc_mj.sim import Simulator
+
+
+def cells_space() -> spaces.Box:
+    """Bounds of the 21 navigation cells: grids and speed in [0, 1], head direction in [-1, 1]."""
+    low = np.zeros(cells_mod.N_CELLS, dtype=np.float32)
+    low[cells_mod.HEAD] = -1.0
+    return spaces.Box(low, np.ones(cells_mod.N_CELLS, dtype=np.float32), dtype=np.float32)
+
+
+class MazeEnv(gym.Env):
+    """Drive the robot to the goal. The reward of a step is the sum of the paper's five fitness
+    terms for that step (``info["terms"]``), so an episode's return is the genome-style fitness.
+
+    Observation: the 8 radar readings in [0, 1] (the paper's baseline input), or with
+    ``observation="cells"`` the 21 navigation cells. Action: (angular, linear) in [-1, 1],
+    mapped exactly as the networks' outputs. An episode terminates when the robot collides or
+    arrives; truncation at 1,000 steps is left to ``TimeLimit`` (``max_episode_steps``).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        maze: str | Maze = "smaze",
+        observation: str = "radar",
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+        camera: str = "top",
+    ) -> None:
+        if observation not in ("radar", "cells"):
+            raise ValueError(f"observation must be 'radar' or 'cells', got {observation!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.maze = maze if isinstance(maze, Maze) else resolve_maze(maze)
+        self.observation = observation
+        self.render_mode = render_mode
+        self._render_opts = {"width": width, "height": height, "camera": camera}
+        self._renderer = None
+        self.sim = Simulator(self.maze, 1, observe=(observation,))
+        self.observation_space = (
+            spaces.Box(0.0, 1.0, (8,), dtype=np.float32)
+            if observation == "radar"
+            else cells_space()
+        )
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+        self._goal = np.asarray(self.maze.goal)
+        self._state = None
+        self._phases = np.zeros(len(self.maze.movers))
+        self._t = 0
+        self._return = 0.0
+
+    @property
+    def phases(self) -> np.ndarray:
+        """The movers' phases drawn at the last reset."""
+        return self._phases.copy()
+
+    def _obs(self) -> np.ndarray:
+        return getattr(self._state, self.observation)[0].astype(np.float32)
+
+    def _info(self, terms: dict[str, float] | None = None) -> dict[str, Any]:
+        s = self._state
+        return {
+            "terms": terms if terms is not None else {k: 0.0 for k in fit.TERMS},
+            "pose": s.pose[0].copy(),
+            "speed": float(s.speed[0]),
+            "path_length": float(s.path_length[0]),
+            "collided": bool(s.collided[0]),
+            "arrived": bool(s.arrived[0]),
+            "episode_fitness": self._return,
+        }
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._phases = self.np_random.uniform(0.0, 2 * np.pi, len(self.maze.movers))
+        self._state = self.sim.reset(phases=self._phases)
+        self._t = 0
+        self._return = 0.0
+        return self._obs(), self._info()
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._state is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != (2,):
+            raise ValueError(f"action must hold 2 numbers (angular, linear), got shape {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError(f"action must be finite, got {a.tolist()}: refusing to pass it on")
+        if self._state.done[0]:
+            raise RuntimeError("the episode has ended (collided or arrived): call reset()")
+        prev = self._state
+        self._state = s = self.sim.step(a[None])
+        self._t += 1
+        terms = fit.step_terms(
+            prev.pose[:, :2],
+            s.pose[:, :2],
+            a[:1],
+            self._t,
+            s.collided,
+            s.arrived,
+            self._goal,
+            self.maze.see_zone,
+        )
+        named = {k: float(v[0]) for k, v in terms.items()}
+        reward = sum(named.values())
+        self._return += reward
+        terminated = bool(s.done[0])
+        return self._obs(), reward, terminated, False, self._info(named)
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array":
+            return None
+        from neatnc_mj.render import Renderer
+
+        if self._renderer is None:
+            self._renderer = Renderer(self.maze, **self._render_opts)
+        s = self._state
+        return self._renderer.render_pose(s.pose[0], s.movers)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        self.sim.close()

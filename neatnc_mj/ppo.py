@@ -1,0 +1,244 @@
+"""The paper's deep-RL baseline: Stable-Baselines3 PPO on the radar observation.
+
+Settings from the paper's Table 1: MLP [128, 128] actor-critic, gamma 1.0, GAE lambda 1.0,
+n_steps 4096, batch 128, learning rate 3e-4, 500,000 steps, truncation at 1,000 steps. A run
+folder holds the model (``model.zip``), a checkpoint after every rollout (``checkpoint.zip`` and
+``checkpoint.json``, written atomically), and the same ``result.json`` record as an evolution run:
+the deterministic policy is run once at the end and its return is the run's fitness.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from neatnc_mj.io import write_json
+from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
+
+PAPER = {
+    "gamma": 1.0,
+    "gae_lambda": 1.0,
+    "n_steps": 4096,
+    "batch_size": 128,
+    "learning_rate": 3e-4,
+    "net_arch": [128, 128],
+}
+
+
+class PPOError(ValueError):
+    """A bad PPO request: bad budget, missing extra, an out folder in use."""
+
+
+@dataclass(frozen=True)
+class PPOSpec:
+    """What defines a PPO run (stored in ``run.json``)."""
+
+    maze: str
+    steps: int = 500_000
+    seed: int = 0
+    observation: str = "radar"
+    n_steps: int = PAPER["n_steps"]
+    batch_size: int = PAPER["batch_size"]
+
+
+def _sb3() -> Any:
+    try:
+        import stable_baselines3
+    except ImportError:
+        raise PPOError(
+            "PPO needs the 'ppo' extra: pip install -e \".[ppo]\" (torch==2.13.0 CPU build, "
+            "stable-baselines3)"
+        ) from None
+    return stable_baselines3
+
+
+def make_env(maze: Maze, observation: str, seed: int) -> Any:
+    """The training env: the maze env under a 1,000-step ``TimeLimit``, with episode stats."""
+    from gymnasium.wrappers import RecordEpisodeStatistics, TimeLimit
+
+    from neatnc_mj.envs import MAX_EPISODE_STEPS, MazeEnv
+
+    env = RecordEpisodeStatistics(TimeLimit(MazeEnv(maze, observation), MAX_EPISODE_STEPS))
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    return env
+
+
+def run_policy(model: Any, maze: Maze, observation: str, seed: int) -> dict[str, Any]:
+    """One episode of the deterministic policy; its return is the fitness (paper units)."""
+    env = make_env(maze, observation, seed)
+    obs, info = env.reset(seed=seed)
+    total, steps, done = 0.0, 0, False
+    terms = {k: 0.0 for k in info["terms"]}
+    while not done:
+        action, _ = model.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, info = env.step(action)
+        total += float(reward)
+        steps += 1
+        for k, v in info["terms"].items():
+            terms[k] += v
+        done = terminated or truncated
+    env.close()
+    return {
+        "fitness": total,
+        "path_length": info["path_length"],
+        "success": info["arrived"],
+        "collided": info["collided"],
+        "steps": steps,
+        "terms": terms,
+    }
+
+
+def _save_atomic(model: Any, path: Path) -> None:
+    tmp = path.with_name(f".{path.stem}.tmp.zip")
+    model.save(tmp)
+    os.replace(tmp, path)
+
+
+def train_ppo(
+    spec: PPOSpec | None,
+    out: str | Path,
+    *,
+    resume: bool = False,
+    on_progress: Callable[[int, int], None] | None = None,
+) -> dict[str, Any]:
+    """Train (or resume) PPO in folder ``out`` and return its result record."""
+    sb3 = _sb3()
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from neatnc_mj.evolve import versions
+
+    out = Path(out)
+    if resume:
+        if not (out / "run.json").is_file():
+            raise PPOError(f"{out} holds no PPO run to resume (no run.json)")
+        stored = json.loads((out / "run.json").read_text())
+        if stored.get("algo") != "ppo":
+            raise PPOError(f"{out} holds a {stored.get('algo', 'non-PPO')} run, not a PPO run")
+        spec = PPOSpec(**stored["spec"])
+        if (out / "result.json").is_file():
+            return json.loads((out / "result.json").read_text())
+        maze = maze_from_dict(json.loads((out / "maze.json").read_text()), str(out / "maze.json"))
+    else:
+        assert spec is not None
+        if spec.steps < 1:
+            raise PPOError(f"--steps must be at least 1, got {spec.steps}")
+        if spec.n_steps < 2 or spec.batch_size < 2 or spec.batch_size > spec.n_steps:
+            raise PPOError(
+                f"need 2 <= batch_size <= n_steps, got batch {spec.batch_size}, n_steps "
+                f"{spec.n_steps}"
+            )
+        if spec.observation not in ("radar", "cells"):
+            raise PPOError(f"--observation must be radar or cells, got {spec.observation!r}")
+        maze = resolve_maze(spec.maze)
+        if out.exists() and any(out.iterdir()):
+            raise PPOError(
+                f"{out} already holds files (another run?): resume it with --resume {out}, "
+                "or choose an empty --out"
+            )
+        out.mkdir(parents=True, exist_ok=True)
+        write_json(out / "maze.json", maze.to_dict())
+        write_json(out / "run.json", {"algo": "ppo", "spec": asdict(spec), "versions": versions()})
+
+    import torch
+
+    torch.set_num_threads(1)  # a [128, 128] MLP: threads cost more than they give on few cores
+    env = make_env(maze, spec.observation, spec.seed)
+    ckpt, meta_path = out / "checkpoint.zip", out / "checkpoint.json"
+    if ckpt.is_file():
+        model = sb3.PPO.load(ckpt, env=env, device="cpu")
+        meta = json.loads(meta_path.read_text())
+    else:
+        model = sb3.PPO(
+            "MlpPolicy",
+            env,
+            gamma=PAPER["gamma"],
+            gae_lambda=PAPER["gae_lambda"],
+            n_steps=spec.n_steps,
+            batch_size=spec.batch_size,
+            learning_rate=PAPER["learning_rate"],
+            policy_kwargs={"net_arch": list(PAPER["net_arch"])},
+            seed=spec.seed,
+            device="cpu",
+            verbose=0,
+        )
+        meta = {"timesteps": 0, "wall_time_s": 0.0, "episodes": []}
+
+    class Checkpoint(BaseCallback):
+        """Progress after every step; a checkpoint after every rollout."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.t0 = time.perf_counter()
+
+        def _on_step(self) -> bool:
+            for info in self.locals.get("infos", []):
+                if "episode" in info:
+                    meta["episodes"].append(
+                        [
+                            int(self.num_timesteps),
+                            float(info["episode"]["r"]),
+                            bool(info["arrived"]),
+                        ]
+                    )
+            if on_progress is not None:
+                on_progress(int(self.num_timesteps), spec.steps)
+            return True
+
+        def _on_rollout_end(self) -> None:
+            now = time.perf_counter()
+            meta["wall_time_s"] += now - self.t0
+            self.t0 = now
+            meta["timesteps"] = int(self.num_timesteps)
+            _save_atomic(self.model, ckpt)
+            write_json(meta_path, meta)
+
+    cb = Checkpoint()
+    remaining = spec.steps - model.num_timesteps
+    if remaining > 0:
+        model.learn(total_timesteps=remaining, callback=cb, reset_num_timesteps=False)
+    meta["wall_time_s"] += time.perf_counter() - cb.t0
+    meta["timesteps"] = int(model.num_timesteps)
+    _save_atomic(model, out / "model.zip")
+    _save_atomic(model, ckpt)
+    write_json(meta_path, meta)
+    env.close()
+    final = run_policy(model, maze, spec.observation, spec.seed)
+    write_json(out / "final_episode.json", final)
+    result = {
+        "algo": "ppo",
+        "maze": spec.maze,
+        "seed": spec.seed,
+        "best_fitness": final["fitness"],
+        "path_length": final["path_length"],
+        "success": final["success"],
+        "wall_time_s": meta["wall_time_s"],
+        "generations": None,
+        "agent_steps": int(model.num_timesteps),
+        "episodes": len(meta["episodes"]),
+        "versions": versions(),
+    }
+    write_json(out / "result.json", result)
+    return result
+
+
+def load_model(run: str | Path) -> Any:
+    """The trained model of a finished PPO run folder."""
+    sb3 = _sb3()
+    path = Path(run) / "model.zip"
+    if not path.is_file():
+        raise PPOError(f"{run} is not a finished PPO run (no model.zip)")
+    return sb3.PPO.load(path, device="cpu")
+
+
+def predict_actions(model: Any, observations: np.ndarray) -> np.ndarray:
+    """Deterministic actions for a batch of observations."""
+    actions, _ = model.predict(observations, deterministic=True)
+    return np.asarray(actions)

@@ -1,0 +1,78 @@
+"""PPO baseline: a tiny run trains, saves, loads, predicts the same, resumes, refuses bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from neatnc_mj.cli import main
+from neatnc_mj.ppo import PAPER, PPOError, PPOSpec, load_model, predict_actions, train_ppo
+
+
+def test_paper_settings() -> None:
+    assert PAPER == {
+        "gamma": 1.0,
+        "gae_lambda": 1.0,
+        "n_steps": 4096,
+        "batch_size": 128,
+        "learning_rate": 3e-4,
+        "net_arch": [128, 128],
+    }
+
+
+def test_tiny_training_run(tmp_path: Path) -> None:
+    spec = PPOSpec("dynamic", steps=512, seed=0, n_steps=256, batch_size=128)
+    r = train_ppo(spec, tmp_path / "run")
+    assert r["algo"] == "ppo" and r["agent_steps"] == 512
+    for key in ("best_fitness", "path_length", "success", "wall_time_s", "seed", "versions"):
+        assert key in r
+    final = json.loads((tmp_path / "run" / "final_episode.json").read_text())
+    assert final["fitness"] == pytest.approx(sum(final["terms"].values()))
+    assert final["fitness"] == r["best_fitness"]
+    model = load_model(tmp_path / "run")
+    assert model.policy.net_arch == [128, 128] or model.policy.net_arch == {
+        "pi": [128, 128],
+        "vf": [128, 128],
+    }
+    assert (model.gamma, model.gae_lambda, model.learning_rate) == (1.0, 1.0, 3e-4)
+    obs = np.random.default_rng(0).uniform(0, 1, (16, 8)).astype(np.float32)
+    again = load_model(tmp_path / "run")
+    np.testing.assert_array_equal(predict_actions(model, obs), predict_actions(again, obs))
+    # training changed the policy: the saved model is not the initial one
+    fresh = train_ppo(PPOSpec("dynamic", steps=1, seed=0, n_steps=256), tmp_path / "fresh")
+    assert fresh["agent_steps"] == 256
+    assert not np.array_equal(
+        predict_actions(load_model(tmp_path / "fresh"), obs), predict_actions(model, obs)
+    )
+    # a finished run resumes to its result
+    assert train_ppo(None, tmp_path / "run", resume=True) == r
+
+
+def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(PPOError, match="--steps"):
+        train_ppo(PPOSpec("smaze", steps=0), tmp_path / "a")
+    with pytest.raises(PPOError, match="batch_size"):
+        train_ppo(PPOSpec("smaze", n_steps=64, batch_size=128), tmp_path / "b")
+    assert main(["train-ppo", "--maze", "moon", "--out", str(tmp_path / "c")]) == 2
+    assert "unknown maze 'moon'" in capsys.readouterr().err
+    assert main(["train-ppo", "--resume", str(tmp_path / "nothing")]) == 2
+    assert "no PPO run" in capsys.readouterr().err
+    assert not (tmp_path / "a").exists() and not (tmp_path / "c").exists()
+
+
+def test_interrupted_training_resumes(tmp_path: Path) -> None:
+    spec = PPOSpec("smaze", steps=768, seed=1, n_steps=256)
+
+    def stop(done: int, total: int) -> None:
+        if done > 300:  # after the first rollout's checkpoint
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        train_ppo(spec, tmp_path / "run", on_progress=stop)
+    meta = json.loads((tmp_path / "run" / "checkpoint.json").read_text())
+    assert meta["timesteps"] == 256 and not (tmp_path / "run" / "result.json").exists()
+    r = train_ppo(None, tmp_path / "run", resume=True)
+    assert r["agent_steps"] == 768
