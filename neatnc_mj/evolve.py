@@ -29,7 +29,7 @@ import numpy as np
 
 from neatnc_mj import __version__
 from neatnc_mj.episode import EpisodeResult, evaluate
-from neatnc_mj.io import write_atomic, write_json, write_pickle
+from neatnc_mj.io import new_run_folder, write_atomic, write_json, write_pickle
 from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
 
 
@@ -245,12 +245,9 @@ def evolve(
             raise EvolveError(f"--generations must be at least 1, got {spec.generations}")
         maze = resolve_maze(spec.maze)
         cfg = load_config(spec.algo, config, spec.pop)  # check before touching the disk
-        if out.exists() and any(out.iterdir()):
-            raise EvolveError(
-                f"{out} already holds files (another run?): resume it with --resume {out}, "
-                "or choose an empty --out"
-            )
-        out.mkdir(parents=True, exist_ok=True)
+        problem = new_run_folder(out)
+        if problem:
+            raise EvolveError(problem)
         src = Path(config) if config is not None else default_config_path(spec.algo)
         text = src.read_text()
         write_atomic(files["config.ini"], text)

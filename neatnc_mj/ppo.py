@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from neatnc_mj.io import write_json
+from neatnc_mj.io import new_run_folder, write_json
 from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
 
 PAPER = {
@@ -138,12 +138,9 @@ def train_ppo(
         if spec.observation not in ("radar", "cells"):
             raise PPOError(f"--observation must be radar or cells, got {spec.observation!r}")
         maze = resolve_maze(spec.maze)
-        if out.exists() and any(out.iterdir()):
-            raise PPOError(
-                f"{out} already holds files (another run?): resume it with --resume {out}, "
-                "or choose an empty --out"
-            )
-        out.mkdir(parents=True, exist_ok=True)
+        problem = new_run_folder(out)
+        if problem:
+            raise PPOError(problem)
         write_json(out / "maze.json", maze.to_dict())
         write_json(out / "run.json", {"algo": "ppo", "spec": asdict(spec), "versions": versions()})
 
