@@ -38,7 +38,9 @@ def build_spec(maze: Maze, *, timestep: float = TIMESTEP, shadows: bool = False)
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
-    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    # light adds up to about 1 on the floor, so colours are not washed out
+    spec.visual.headlight.ambient = [0.25, 0.25, 0.25]
+    spec.visual.headlight.diffuse = [0.3, 0.3, 0.3]
     w, h = maze.size
     cx, cy = w / 2, h / 2
 
@@ -56,9 +58,11 @@ def build_spec(maze: Maze, *, timestep: float = TIMESTEP, shadows: bool = False)
     spec.add_material(name="mover", rgba=[0.85, 0.15, 0.15, 1])
     wb = spec.worldbody
     wb.add_light(
-        name="sun", pos=[cx, cy, 10], dir=[0, 0, -1], castshadow=shadows, diffuse=[0.6, 0.6, 0.6]
+        name="sun", pos=[cx, cy, 10], dir=[0, 0, -1], castshadow=shadows, diffuse=[0.4, 0.4, 0.4]
     )
-    wb.add_light(name="fill", pos=[cx, -2, 6], dir=[0, 0.5, -1], castshadow=False)
+    wb.add_light(
+        name="fill", pos=[cx, -2, 6], dir=[0, 0.5, -1], castshadow=False, diffuse=[0.2, 0.2, 0.2]
+    )
     wb.add_geom(
         name="floor",
         type=mujoco.mjtGeom.mjGEOM_PLANE,

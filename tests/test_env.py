@@ -120,3 +120,14 @@ def test_bad_options() -> None:
         MazeEnv("smaze", render_mode="human")
     with pytest.raises(ValueError, match="unknown maze"):
         MazeEnv("moon")
+
+
+def test_rgb_array_rendering_passes_the_checker() -> None:
+    env = gym.make("NeatNC/Zigzag-v0", render_mode="rgb_array", width=160, height=120)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8 and frame.std() > 10
+    env.close()

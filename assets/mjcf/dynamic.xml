@@ -5,7 +5,7 @@
 
   <visual>
     <global offwidth="1280" offheight="960"/>
-    <headlight ambient="0.35 0.35 0.35"/>
+    <headlight ambient="0.25 0.25 0.25" diffuse="0.3 0.3 0.3"/>
   </visual>
 
   <default>
@@ -37,8 +37,8 @@
     <geom name="goal" size="0.2 0.002" pos="7.2 3 0.003" type="cylinder" contype="0" conaffinity="0" group="3" rgba="0.1 0.75 0.2 0.9"/>
     <geom name="see_zone" size="0.75 0.75 0.0005" pos="7.05 2.95 0.0006" type="box" contype="0" conaffinity="0" group="3" rgba="1 0.85 0.2 0.25"/>
     <camera name="top" pos="4 3 7.9669"/>
-    <light name="sun" castshadow="false" pos="4 3 10" diffuse="0.6 0.6 0.6"/>
-    <light name="fill" castshadow="false" pos="4 -2 6" dir="0 0.447214 -0.894427"/>
+    <light name="sun" castshadow="false" pos="4 3 10" diffuse="0.4 0.4 0.4"/>
+    <light name="fill" castshadow="false" pos="4 -2 6" dir="0 0.447214 -0.894427" diffuse="0.2 0.2 0.2"/>
     <body name="mover0" pos="4 5.2 0.15" mocap="true">
       <geom name="mover0" size="0.15 0.15" type="cylinder" contype="2" conaffinity="0" group="1" material="mover"/>
     </body>

@@ -126,12 +126,14 @@ class MazeEnv(gym.Env):
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
             return None
-        from neatnc_mj.render import Renderer
+        from neatnc_mj.render import MazeRenderer
 
         if self._renderer is None:
-            self._renderer = Renderer(self.maze, **self._render_opts)
+            w, h = self._render_opts["width"], self._render_opts["height"]
+            self._renderer = MazeRenderer(self.maze, width=w, height=h)
         s = self._state
-        return self._renderer.render_pose(s.pose[0], s.movers)
+        self._renderer.set_pose(s.pose[0], s.movers)
+        return self._renderer.render(camera=self._render_opts["camera"])
 
     def close(self) -> None:
         if self._renderer is not None:

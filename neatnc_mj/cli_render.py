@@ -1,0 +1,291 @@
+"""``neatnc render``: the MP4 of a run's winner and a PNG map of its path (and its population's).
+
+The winner is re-simulated with the movers it was scored with, recording its trace; the video is
+drawn from that trace only after its fitness is checked against the stored one, so the video is
+the episode that was scored. Traces are the interface: another backend (PPO) only has to give a
+``Trace`` to be rendered the same way.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pickle
+import sys
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from neatnc_mj.cli import UserError
+
+if TYPE_CHECKING:  # the command line starts without importing mujoco
+    from neatnc_mj.episode import Trace
+    from neatnc_mj.maze import Maze
+
+FITNESS_TOL = 1e-6
+"""How far a re-simulated fitness may be from the stored one (paper units)."""
+
+
+@dataclass
+class RunInfo:
+    """What a render needs of a run folder."""
+
+    path: Path
+    spec: dict[str, Any]
+    maze: Maze
+    winner: dict[str, Any]
+
+
+def load_run(run: str | Path) -> RunInfo:
+    """Read a finished evolution run (run.json, maze.json, winner.pkl), or raise ``UserError``."""
+    from neatnc_mj.evolve import ALGOS
+    from neatnc_mj.maze import MazeError, maze_from_dict
+
+    p = Path(run)
+    if not p.is_dir():
+        raise UserError(f"run folder {p} does not exist")
+    if not (p / "run.json").is_file():
+        raise UserError(f"{p} is not a run folder (no run.json)")
+    try:
+        stored = json.loads((p / "run.json").read_text())
+        spec = dict(stored["spec"])
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise UserError(f"{p}/run.json cannot be read: {e}") from None
+    algo = stored.get("algo", spec.get("algo"))
+    if algo not in ALGOS:
+        raise UserError(
+            f"{p}: rendering runs of algorithm {algo!r} is not supported yet (only "
+            f"{', '.join(ALGOS)}); a backend that yields a Trace can use neatnc_mj.render"
+        )
+    spec["algo"] = algo
+    missing = [n for n in ("maze.json", "config.ini", "winner.pkl") if not (p / n).is_file()]
+    if missing:
+        raise UserError(f"{p} is not a finished run (missing {', '.join(missing)})")
+    try:
+        maze = maze_from_dict(json.loads((p / "maze.json").read_text()), str(p / "maze.json"))
+        winner = pickle.loads((p / "winner.pkl").read_bytes())
+    except MazeError:
+        raise
+    except (OSError, ValueError, KeyError, pickle.UnpicklingError, EOFError) as e:
+        raise UserError(f"{p}: cannot read the run's files: {e}") from None
+    return RunInfo(p, spec, maze, winner)
+
+
+def winner_trace(info: RunInfo) -> Trace:
+    """Re-simulate a run's winner with its movers; its trace, checked against its fitness."""
+    from neatnc_mj.evolve import evaluate_genomes
+
+    algo = info.spec["algo"]
+    w = info.winner
+    res = evaluate_genomes(
+        info.maze,
+        algo,
+        str(info.path / "config.ini"),
+        [w["genome"]],
+        np.asarray(w["phases"], dtype=np.float64),
+        record=[0],
+    )
+    got, want = float(res.fitness[0]), float(w["fitness"])
+    if not abs(got - want) <= FITNESS_TOL:
+        raise UserError(
+            f"{info.path}: the re-simulated winner scores {got!r}, the run stored {want!r}; "
+            "the code or the run's files changed, so a video would not show the scored episode"
+        )
+    return res.traces[0]
+
+
+def population_traces(info: RunInfo) -> list[Trace]:
+    """Traces of the final generation's population, re-simulated with that generation's movers."""
+    from neatnc_mj.evolve import evaluate_genomes
+
+    algo = info.spec["algo"]
+    ck, st = info.path / "checkpoint.pkl", info.path / "stats.json"
+    if not ck.is_file() or not st.is_file():
+        raise UserError(f"{info.path}: no checkpoint.pkl / stats.json to draw the population from")
+    try:
+        ckpt = pickle.loads(ck.read_bytes())
+        stats = json.loads(st.read_text())
+        genomes = list(ckpt["population"].population.values())
+        phases = np.asarray(stats[-1]["phases"], dtype=np.float64)
+    except (OSError, ValueError, KeyError, IndexError, AttributeError, pickle.UnpicklingError) as e:
+        raise UserError(f"{info.path}: cannot read the final population: {e}") from None
+    if not genomes:
+        return []
+    n = len(genomes)
+    res = evaluate_genomes(
+        info.maze, algo, str(info.path / "config.ini"), genomes, phases, record=range(n)
+    )
+    for i, g in enumerate(genomes):
+        stored = getattr(g, "fitness", None)
+        if stored is not None and not abs(float(res.fitness[i]) - stored) <= FITNESS_TOL:
+            raise UserError(
+                f"{info.path}: genome {g.key} of the final population re-simulates to "
+                f"{float(res.fitness[i])!r}, the run stored {stored!r}"
+            )
+    return [res.traces[i] for i in range(n)]
+
+
+def _check_output(path: str | Path, suffixes: tuple[str, ...], flag: str) -> Path:
+    p = Path(path)
+    if p.suffix.lower() not in suffixes:
+        raise UserError(f"{flag} {p}: give a path ending in {' or '.join(suffixes)}")
+    if not p.parent.is_dir():
+        raise UserError(f"{flag} {p}: folder {p.parent} does not exist")
+    if p.is_dir():
+        raise UserError(f"{flag} {p}: is a folder")
+    return p
+
+
+def render_run(
+    run: str | Path,
+    out: str | Path | None = None,
+    *,
+    png: str | Path | None = None,
+    camera: str = "top",
+    fps: float = 10.0,
+    stride: int = 1,
+    width: int = 640,
+    height: int = 480,
+    shadows: bool = False,
+    antialias: bool = True,
+    population: bool = False,
+    progress: bool = True,
+) -> list[Path]:
+    """Render a finished run's winner: ``out`` .mp4 (or .png: a map), ``png`` a map; the paths.
+
+    Maps are twice the video's width and height (1280 x 960 by default). ``population`` also
+    draws the final generation's paths faintly in the video (the map always has them).
+    Raises ``UserError`` (one line) on a bad run, path, option or OpenGL backend; a file is
+    written whole or not at all."""
+    from neatnc_mj.render import (
+        CAMERAS,
+        MazeRenderer,
+        RenderError,
+        check_size,
+        render_map,
+        render_video,
+    )
+
+    video = mp_map = None
+    if out is not None:
+        o = _check_output(out, (".mp4", ".png"), "--out")
+        video, mp_map = (o, None) if o.suffix.lower() == ".mp4" else (None, o)
+    if png is not None:
+        if mp_map is not None:
+            raise UserError(f"two maps asked for (--out {out} and --png {png}): give one")
+        mp_map = _check_output(png, (".png",), "--png")
+    if video is None and mp_map is None:
+        raise UserError("nothing to write: give --out FILE.mp4 and/or --png FILE.png")
+    if camera not in CAMERAS:
+        raise UserError(f"--camera {camera!r}: choose one of {', '.join(CAMERAS)}")
+    if not (isinstance(stride, int) and stride >= 1):
+        raise UserError(f"--stride must be a whole number >= 1, got {stride!r}")
+    if not fps > 0:
+        raise UserError(f"--fps must be > 0, got {fps!r}")
+    try:
+        check_size(width, height)
+    except RenderError as e:
+        raise UserError(str(e)) from None
+    info = load_run(run)
+    try:  # fail on a missing OpenGL backend before any simulation
+        MazeRenderer(info.maze, width=16, height=16).close()
+    except RenderError as e:
+        raise UserError(str(e)) from None
+    trace = winner_trace(info)
+    others = population_traces(info) if population or mp_map is not None else []
+    written = []
+    try:
+        if video is not None:
+            render_video(
+                info.maze,
+                trace,
+                video,
+                camera=camera,
+                fps=fps,
+                stride=stride,
+                width=width,
+                height=height,
+                others=others if population else (),
+                shadows=shadows,
+                antialias=antialias,
+                wrap=_progress(video, progress),
+            )
+            written.append(video)
+        if mp_map is not None:
+            w, h = min(2 * width, 4096), min(2 * height, 4096)
+            render_map(info.maze, trace, mp_map, others=others, width=w, height=h, shadows=shadows)
+            written.append(mp_map)
+    except RenderError as e:
+        raise UserError(str(e)) from None
+    return written
+
+
+def _progress(path: Path, on: bool) -> Any:
+    def wrap(frames: Iterator[np.ndarray], n: int) -> Iterable[np.ndarray]:
+        from tqdm import tqdm
+
+        return tqdm(frames, total=n, unit="frame", desc=f"render {path.name}", file=sys.stderr)
+
+    return wrap if on else None
+
+
+def cmd_render(args: argparse.Namespace) -> None:
+    written = render_run(
+        args.run,
+        args.out,
+        png=args.png,
+        camera=args.camera,
+        fps=args.fps,
+        stride=args.stride,
+        width=args.width,
+        height=args.height,
+        shadows=args.shadows,
+        antialias=not args.no_antialias,
+        population=args.population,
+        progress=not args.quiet,
+    )
+    for p in written:
+        print(f"wrote {p}")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    s = sub.add_parser(
+        "render",
+        help="write an MP4 of a run's winner and/or a PNG map of its path",
+        description="Re-simulate the winner of an evolution run with the movers it was scored "
+        "with (its fitness is checked against the stored one) and draw that episode: an H.264 "
+        "MP4 with a trail and a heads-up panel of its navigation cells, and/or a top-down PNG "
+        "map with its path and, faintly, the final generation's paths. Headless: MUJOCO_GL=egl "
+        "is used when no display is set.",
+    )
+    s.add_argument("run", help="run folder (from neatnc evolve)")
+    s.add_argument("--out", help="output .mp4 (a video) or .png (a map)")
+    s.add_argument("--png", help="also write a top-down map of the paths to this .png")
+    s.add_argument("--camera", default="top", choices=["top", "follow"], help="default: top")
+    s.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
+    s.add_argument(
+        "--stride",
+        type=int,
+        default=1,
+        help="keep every k-th control step (default 1: one frame per 0.1 s step, so fps 10 "
+        "is real time)",
+    )
+    s.add_argument("--width", type=int, default=640, help="frame width, even (default 640)")
+    s.add_argument("--height", type=int, default=480, help="frame height, even (default 480)")
+    s.add_argument("--shadows", action="store_true", help="cast shadows (slower)")
+    s.add_argument(
+        "--no-antialias",
+        action="store_true",
+        help="no 4x multisampling in the video: about 3x faster on software OpenGL, jagged edges",
+    )
+    s.add_argument(
+        "--population",
+        action="store_true",
+        help="also draw the final generation's paths faintly in the video (they met their own "
+        "generation's movers; the movers shown are the winner's)",
+    )
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_render)

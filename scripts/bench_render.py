@@ -1,0 +1,120 @@
+"""Frames per second of the renderer (one robot, without and with shadows) and the time to make
+the MP4 of a 1,000-step episode (trail, panel and H.264 encoding included), one run.
+
+python scripts/bench_render.py --maze smaze --width 640 --height 480 --frames 100
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from neatnc_mj import render as R
+from neatnc_mj.episode import Trace
+from neatnc_mj.maze import Maze, resolve_maze
+
+EPISODE = 1000
+
+
+def synthetic_trace(maze: Maze, steps: int) -> Trace:
+    """A wiggly drive across the arena with changing cells: what a real episode costs to draw."""
+    w, h = maze.size
+    s = np.linspace(0.0, 1.0, steps)
+    x = 0.15 * w + 0.7 * w * s
+    y = 0.5 * h + 0.3 * h * np.sin(2 * np.pi * s) + 0.03 * np.sin(60 * np.pi * s)
+    th = np.arctan2(np.gradient(y), np.gradient(x))
+    tr = Trace()
+    for t in range(steps):
+        cells = np.zeros(21)
+        cells[t % 9] = cells[9 + (t // 7) % 9] = 1.0
+        cells[18:20] = np.sin(0.01 * t), np.cos(0.01 * t)
+        cells[20] = 0.8
+        tr.poses.append(np.array([x[t], y[t], th[t]]))
+        tr.movers.append(np.array([mv.position(mv.speed * t) for mv in maze.movers]))
+        tr.cells.append(cells)
+        tr.fitness.append(0.5 * t)
+    return tr
+
+
+def fps(
+    maze: Maze,
+    trace: Trace,
+    width: int,
+    height: int,
+    frames: int,
+    shadows: bool,
+    antialias: bool = True,
+) -> float:
+    """Bare frames per second: set a recorded pose, draw (no trail, no panel, no encoding)."""
+    with R.MazeRenderer(
+        maze, width=width, height=height, shadows=shadows, antialias=antialias
+    ) as r:
+        r.render("top")  # warm up
+        idx = np.linspace(0, len(trace.poses) - 1, frames).astype(int)
+        t0 = time.perf_counter()
+        for t in idx:
+            r.set_pose(trace.poses[t], trace.movers[t])
+            r.render("top")
+        return frames / (time.perf_counter() - t0)
+
+
+def gl_renderer() -> str:
+    """Which OpenGL implementation draws (e.g. llvmpipe = Mesa on the CPU)."""
+    try:
+        from OpenGL import GL
+
+        return GL.glGetString(GL.GL_RENDERER).decode()
+    except Exception as e:  # PyOpenGL missing or no current context
+        return f"unknown ({type(e).__name__})"
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--maze", default="smaze")
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--frames", type=int, default=100, help="frames to time in each test")
+    a = p.parse_args()
+    maze = resolve_maze(a.maze)
+    trace = synthetic_trace(maze, EPISODE)
+    with R.MazeRenderer(maze, width=a.width, height=a.height) as r:
+        r.render("top")
+        gl = gl_renderer()
+    plain = fps(maze, trace, a.width, a.height, a.frames, shadows=False)
+    shadow = fps(maze, trace, a.width, a.height, a.frames, shadows=True)
+    jagged = fps(maze, trace, a.width, a.height, a.frames, shadows=False, antialias=False)
+    # the whole pipeline on frames spread over the episode (trails grow as it goes)
+    stride = max(1, EPISODE // a.frames)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "bench.mp4"
+        t0 = time.perf_counter()
+        n = R.render_video(
+            maze, trace, out, stride=stride, width=a.width, height=a.height, fps=10 / stride
+        )
+        t_video = time.perf_counter() - t0
+        size = out.stat().st_size
+    per_frame = t_video / n
+    print(
+        f"maze {maze.name}, {a.width} x {a.height}, MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r}"
+        f", OpenGL renderer: {gl}"
+    )
+    print(f"render, no shadows : {plain:7.1f} frames/s (pose + draw + read back)")
+    print(f"render, shadows    : {shadow:7.1f} frames/s")
+    print(f"render, no MSAA    : {jagged:7.1f} frames/s (no shadows, antialias=False)")
+    print(
+        f"MP4 pipeline       : {per_frame * 1e3:7.1f} ms/frame over {n} frames (trail, panel, "
+        f"H.264), {size / n / 1e3:.1f} kB/frame"
+    )
+    print(
+        f"1,000-step episode : {per_frame * EPISODE:7.1f} s for its MP4 at stride 1 "
+        f"(extrapolated from {n} frames spread over the episode)"
+    )
+
+
+if __name__ == "__main__":
+    main()
