@@ -102,7 +102,10 @@ def run_episode(
         obs = getattr(state, observation)
         actions[:] = 0.0
         for i in idx:
-            actions[i] = policies[i].activate(obs[i])
+            actions[i] = policies[i].activate(obs[i].tolist())
+        # an evolved net can overflow (relu, product aggregation): an infinite output saturates
+        # like any output beyond +-1, and NaN (inf * 0) counts as 0 = no command
+        np.nan_to_num(actions, copy=False, nan=0.0, posinf=1.0, neginf=-1.0)
         new = sim.step(actions)
         terms = fit.step_terms(
             state.pose[idx, :2],

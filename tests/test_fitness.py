@@ -97,6 +97,7 @@ def test_episode_terms_add_up_and_match_hand_values() -> None:
     assert res.terms["goal"][0] == pytest.approx(5000 + 5 * (1000 - t))
     assert res.terms["displacement"][0] == pytest.approx(100 * (3.0 - 0.5 - 0.3), abs=3.0)
     assert res.terms["smoothness"][0] == 0.0
+    assert res.terms["smoothness"][2] == pytest.approx(-0.05 * res.steps[2])  # |-inf| -> 1
     # see zone x 2.0..2.5 (+-5 cm box) at 0.3 m/s and 3 cm a step: about 20 steps of +10
     assert 150 <= res.terms["see_zone"][0] <= 220
     assert res.path_length[0] == pytest.approx(100 * (res.terms["displacement"][0] / 100), rel=0.01)
@@ -105,3 +106,22 @@ def test_episode_terms_add_up_and_match_hand_values() -> None:
     assert res.terms["smoothness"][1] == pytest.approx(-0.025 * res.steps[1])
     # agent 2 stands still for the whole episode
     assert res.steps[2] == 1000 and abs(res.fitness[2]) < 1.0
+
+
+def test_non_finite_network_outputs_do_not_crash_an_episode() -> None:
+    res = evaluate(
+        corridor(),
+        [
+            Constant(float("nan"), float("inf")),
+            Constant(0.0, float("nan")),
+            Constant(float("-inf"), 1.0),
+        ],
+        "cells",
+        None,
+        max_steps=30,
+    )
+    assert np.isfinite(res.fitness).all()
+    # inf saturates like any output beyond 1 (full speed); nan counts as 0 (half speed)
+    assert res.path_length[0] == pytest.approx(2 * res.path_length[1], rel=0.1)
+    assert res.terms["smoothness"][0] == 0.0
+    assert res.terms["smoothness"][2] == pytest.approx(-0.05 * res.steps[2])  # |-inf| -> 1
