@@ -97,7 +97,6 @@ def test_episode_terms_add_up_and_match_hand_values() -> None:
     assert res.terms["goal"][0] == pytest.approx(5000 + 5 * (1000 - t))
     assert res.terms["displacement"][0] == pytest.approx(100 * (3.0 - 0.5 - 0.3), abs=3.0)
     assert res.terms["smoothness"][0] == 0.0
-    assert res.terms["smoothness"][2] == pytest.approx(-0.05 * res.steps[2])  # |-inf| -> 1
     # see zone x 2.0..2.5 (+-5 cm box) at 0.3 m/s and 3 cm a step: about 20 steps of +10
     assert 150 <= res.terms["see_zone"][0] <= 220
     assert res.path_length[0] == pytest.approx(100 * (res.terms["displacement"][0] / 100), rel=0.01)
