@@ -109,7 +109,15 @@ def population_traces(info: RunInfo) -> list[Trace]:
         ckpt = pickle.loads(ck.read_bytes())
         stats = json.loads(st.read_text())
         genomes = list(ckpt["population"].population.values())
-        phases = np.asarray(stats[-1]["phases"], dtype=np.float64)
+        last = stats[-1]
+        if "phases" in last:
+            phases = np.asarray(last["phases"], dtype=np.float64)
+        else:  # a run from before the phases were recorded: draw them again from the seed
+            from neatnc_mj.evolve import generation_phases
+
+            phases = generation_phases(
+                int(info.spec["seed"]), len(info.maze.movers), int(last["generation"])
+            )
     except (OSError, ValueError, KeyError, IndexError, AttributeError, pickle.UnpicklingError) as e:
         raise UserError(f"{info.path}: cannot read the final population: {e}") from None
     if not genomes:

@@ -256,7 +256,7 @@ def evolve(
     cfg = load_config(spec.algo, files["config.ini"], spec.pop)
     if ckpt is None:
         population = neat.Population(cfg, seed=spec.seed)  # seeds Python's random
-        world = np.random.default_rng(np.random.SeedSequence([spec.seed, 0x6E63]))
+        world = world_rng(spec.seed)
         ckpt = {
             "generation": 0,
             "population": population,
@@ -270,6 +270,19 @@ def evolve(
         }
         _save_checkpoint(files, spec, ckpt)
     return _loop(spec, maze, cfg, files, ckpt, workers, on_generation)
+
+
+def world_rng(seed: int) -> np.random.Generator:
+    """The generator that draws a run's mover phases, one draw per generation."""
+    return np.random.default_rng(np.random.SeedSequence([seed, 0x6E63]))
+
+
+def generation_phases(seed: int, n_movers: int, generation: int) -> np.ndarray:
+    """The mover phases that generation ``generation`` of a run with ``seed`` faced."""
+    rng = world_rng(seed)
+    for _ in range(generation):
+        rng.uniform(0.0, 2 * np.pi, n_movers)
+    return rng.uniform(0.0, 2 * np.pi, n_movers)
 
 
 def _save_checkpoint(files: dict[str, Path], spec: RunSpec, ckpt: dict[str, Any]) -> None:

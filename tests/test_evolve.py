@@ -145,3 +145,12 @@ def test_cli_evolve_and_replay(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert "best      fitness" in text and str(out) in text
     assert main(["replay", str(out)]) == 0
     assert "winner of generation 0" in capsys.readouterr().out
+
+
+def test_recorded_phases_are_the_seeded_ones(tmp_path: Path) -> None:
+    from neatnc_mj.evolve import generation_phases
+
+    evolve(RunSpec("zigzag", "neat", generations=2, pop=4, seed=9), tmp_path / "r", workers=1)
+    stats = json.loads((tmp_path / "r" / "stats.json").read_text())
+    for s in stats:
+        assert s["phases"] == generation_phases(9, 2, s["generation"]).tolist()
