@@ -10,7 +10,6 @@ the deterministic policy is run once at the end and its return is the run's fitn
 from __future__ import annotations
 
 import json
-import os
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -19,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from neatnc_mj.io import new_run_folder, write_json
+from neatnc_mj.io import atomic_path, new_run_folder, write_json
 from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
 
 PAPER = {
@@ -97,9 +96,8 @@ def run_policy(model: Any, maze: Maze, observation: str, seed: int) -> dict[str,
 
 
 def _save_atomic(model: Any, path: Path) -> None:
-    tmp = path.with_name(f".{path.stem}.tmp.zip")
-    model.save(tmp)
-    os.replace(tmp, path)
+    with atomic_path(path, suffix=".tmp.zip") as tmp:
+        model.save(tmp)
 
 
 def train_ppo(

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import os
 import sys
-import tempfile
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -26,7 +25,7 @@ import numpy as np
 from PIL import Image
 
 from neatnc_mj.episode import Trace
-from neatnc_mj.io import write_atomic
+from neatnc_mj.io import atomic_path, write_atomic
 from neatnc_mj.maze import Maze
 from neatnc_mj.panel import (
     CORNERS,
@@ -407,10 +406,8 @@ def write_mp4(
     p = _check_out(path, ".mp4")
     if not fps > 0:
         raise RenderError(f"fps must be > 0, got {fps!r}")
-    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.stem}.", suffix=".tmp.mp4")
-    os.close(fd)
     n, shape = 0, None
-    try:
+    with atomic_path(p, suffix=".tmp.mp4") as tmp:
         writer = iio.get_writer(
             tmp,
             format="FFMPEG",
@@ -437,10 +434,6 @@ def write_mp4(
             writer.close()
         if n == 0:
             raise RenderError("no frames to write")
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return n
 
 

@@ -206,3 +206,14 @@ speed = 0.05
     assert isinstance(m, Maze)
     assert m.walls == (Wall(0.0, 0.0, 4.0, 0.1),)
     assert m.movers[0].range_y == 0.5
+
+
+def test_atomic_writes_get_the_usual_file_mode(tmp_path: Path) -> None:
+    import os
+
+    path = tmp_path / "m.json"
+    save_maze(paper_maze("smaze"), path)
+    mask = os.umask(0)
+    os.umask(mask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~mask
+    assert [p.name for p in tmp_path.iterdir()] == ["m.json"]  # no temporary file left
