@@ -51,7 +51,9 @@ class _TimedRollout:
 
     def __init__(self, inner):
         self._inner = inner
-        self.rollout = _Timed(inner.rollout, lambda model, data, state, *a, **k: len(state))
+        self.rollout = _Timed(
+            inner.rollout, lambda model, data, initial_state, *a, **k: len(initial_state)
+        )
 
     def close(self):
         self._inner.close()
@@ -98,9 +100,11 @@ def sense_parts(sim: Simulator, idx: np.ndarray, t: dict[str, float]) -> None:
     t["encode"] += t3 - t2
 
 
-def bench(name: str, agents: int, steps: int, seed: int, n_rays: int) -> dict[str, float]:
+def bench(
+    name: str, agents: int, steps: int, seed: int, n_rays: int, observe: tuple[str, ...]
+) -> dict[str, float]:
     """Per agent-step times (microseconds) for one maze."""
-    sim = Simulator(paper_maze(name), agents, seed=seed, n_rays=n_rays)
+    sim = Simulator(paper_maze(name), agents, seed=seed, n_rays=n_rays, observe=observe)
     rng = np.random.default_rng(seed)
     sim.reset()
     sim._rollout = _TimedRollout(sim._rollout)
@@ -139,14 +143,22 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--n-rays", type=int, default=N_RAYS, help="rays in the fan")
+    ap.add_argument(
+        "--observe",
+        default="cells,radar",
+        help="what the simulator senses: cells (NEAT-NC), radar (NEAT, PPO) or cells,radar",
+    )
     args = ap.parse_args()
+    observe = tuple(args.observe.split(","))
     rows = {
-        name: bench(name, args.agents, args.steps, args.seed, args.n_rays) for name in PAPER_MAZES
+        name: bench(name, args.agents, args.steps, args.seed, args.n_rays, observe)
+        for name in PAPER_MAZES
     }
     cols = ("step", "physics", "sensing", *PARTS)
     print(
         f"us per agent-step ({args.agents} agents, {args.steps} steps, seed {args.seed}, "
-        f"{args.n_rays} rays)"
+        f"{args.n_rays} rays, observe {args.observe}; the parts are all measured, whatever "
+        "is observed)"
     )
     print(
         f"{'maze':8s} {'agent-steps':>11s} " + " ".join(f"{c:>10s}" for c in cols) + "  sense/phys"
