@@ -49,7 +49,11 @@ def main() -> None:
         futures = {pool.submit(job, s, o): (s, o) for s, o in specs}
         for n, f in enumerate(as_completed(futures), 1):
             s, _ = futures[f]
-            r = f.result()
+            try:
+                r = f.result()
+            except Exception as e:  # one failed run must not stop the others
+                print(f"[{n}/{len(specs)}] {s.algo} {s.maze} seed {s.seed} FAILED: {e!r}")
+                continue
             results[(s.algo, s.maze, s.seed)] = r
             print(
                 f"[{n}/{len(specs)} {time.perf_counter() - t0:6.0f} s] {s.algo:7} {s.maze:7} "
@@ -59,7 +63,9 @@ def main() -> None:
     rows = []
     for algo in a.algos.split(","):
         for maze in a.mazes.split(","):
-            rs = [results[(algo, maze, k)] for k in range(a.seeds)]
+            rs = [results[(algo, maze, k)] for k in range(a.seeds) if (algo, maze, k) in results]
+            if not rs:
+                continue
             ok = sum(r["success"] for r in rs)
             rows.append(
                 {
