@@ -55,6 +55,8 @@ def load_run(run: str | Path) -> RunInfo:
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise UserError(f"{p}/run.json cannot be read: {e}") from None
     algo = stored.get("algo", spec.get("algo"))
+    if algo == "ppo":
+        return _load_ppo_run(p, spec)
     if algo not in ALGOS:
         raise UserError(
             f"{p}: rendering runs of algorithm {algo!r} is not supported yet (only "
@@ -74,12 +76,41 @@ def load_run(run: str | Path) -> RunInfo:
     return RunInfo(p, spec, maze, winner)
 
 
+def _load_ppo_run(p: Path, spec: dict[str, Any]) -> RunInfo:
+    from neatnc_mj.maze import maze_from_dict
+
+    missing = [n for n in ("maze.json", "model.zip", "final_episode.json") if not (p / n).is_file()]
+    if missing:
+        raise UserError(f"{p} is not a finished PPO run (missing {', '.join(missing)})")
+    try:
+        maze = maze_from_dict(json.loads((p / "maze.json").read_text()), str(p / "maze.json"))
+        final = json.loads((p / "final_episode.json").read_text())
+    except (OSError, ValueError) as e:
+        raise UserError(f"{p}: cannot read the run's files: {e}") from None
+    return RunInfo(p, {**spec, "algo": "ppo"}, maze, {"fitness": final["fitness"]})
+
+
 def winner_trace(info: RunInfo) -> Trace:
     """Re-simulate a run's winner with its movers; its trace, checked against its fitness."""
+    from neatnc_mj.episode import Trace
     from neatnc_mj.evolve import evaluate_genomes
 
     algo = info.spec["algo"]
     w = info.winner
+    if algo == "ppo":
+        from neatnc_mj.ppo import load_model, run_policy
+
+        trace = Trace()
+        ep = run_policy(
+            load_model(info.path), info.maze, info.spec["observation"], info.spec["seed"], trace
+        )
+        got, want = float(ep["fitness"]), float(w["fitness"])
+        if not abs(got - want) <= FITNESS_TOL:
+            raise UserError(
+                f"{info.path}: the deterministic policy now scores {got!r}, the run stored "
+                f"{want!r}; a video would not show the scored episode"
+            )
+        return trace
     res = evaluate_genomes(
         info.maze,
         algo,
@@ -98,10 +129,13 @@ def winner_trace(info: RunInfo) -> Trace:
 
 
 def population_traces(info: RunInfo) -> list[Trace]:
-    """Traces of the final generation's population, re-simulated with that generation's movers."""
+    """Traces of the final generation's population, re-simulated with that generation's movers
+    (none for a PPO run, which has one policy)."""
     from neatnc_mj.evolve import evaluate_genomes
 
     algo = info.spec["algo"]
+    if algo == "ppo":
+        return []
     ck, st = info.path / "checkpoint.pkl", info.path / "stats.json"
     if not ck.is_file() or not st.is_file():
         raise UserError(f"{info.path}: no checkpoint.pkl / stats.json to draw the population from")

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from neatnc_mj.episode import Trace
 from neatnc_mj.io import atomic_path, new_run_folder, write_json
 from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
 
@@ -58,24 +59,31 @@ def _sb3() -> Any:
     return stable_baselines3
 
 
-def make_env(maze: Maze, observation: str, seed: int) -> Any:
+def make_env(maze: Maze, observation: str, seed: int, sense: tuple[str, ...] | None = None) -> Any:
     """The training env: the maze env under a 1,000-step ``TimeLimit``, with episode stats."""
     from gymnasium.wrappers import RecordEpisodeStatistics, TimeLimit
 
     from neatnc_mj.envs import MAX_EPISODE_STEPS, MazeEnv
 
-    env = RecordEpisodeStatistics(TimeLimit(MazeEnv(maze, observation), MAX_EPISODE_STEPS))
+    inner = MazeEnv(maze, observation, sense=sense)
+    env = RecordEpisodeStatistics(TimeLimit(inner, MAX_EPISODE_STEPS))
     env.reset(seed=seed)
     env.action_space.seed(seed)
     return env
 
 
-def run_policy(model: Any, maze: Maze, observation: str, seed: int) -> dict[str, Any]:
-    """One episode of the deterministic policy; its return is the fitness (paper units)."""
-    env = make_env(maze, observation, seed)
+def run_policy(
+    model: Any, maze: Maze, observation: str, seed: int, trace: Trace | None = None
+) -> dict[str, Any]:
+    """One episode of the deterministic policy; its return is the fitness (paper units).
+
+    With a ``trace``, every step is recorded into it (cells included), for rendering."""
+    env = make_env(maze, observation, seed, ("cells", "radar") if trace is not None else None)
     obs, info = env.reset(seed=seed)
     total, steps, done = 0.0, 0, False
     terms = {k: 0.0 for k in info["terms"]}
+    if trace is not None:
+        trace.add(env.unwrapped.state, 0, 0.0)
     while not done:
         action, _ = model.predict(obs, deterministic=True)
         obs, reward, terminated, truncated, info = env.step(action)
@@ -84,6 +92,8 @@ def run_policy(model: Any, maze: Maze, observation: str, seed: int) -> dict[str,
         for k, v in info["terms"].items():
             terms[k] += v
         done = terminated or truncated
+        if trace is not None:
+            trace.add(env.unwrapped.state, 0, total)
     env.close()
     return {
         "fitness": total,

@@ -49,6 +49,13 @@ def test_tiny_training_run(tmp_path: Path) -> None:
     )
     # a finished run resumes to its result
     assert train_ppo(None, tmp_path / "run", resume=True) == r
+    # and renders: the deterministic episode re-run, one frame per step plus the start
+    import imageio.v2 as iio
+
+    mp4 = tmp_path / "ppo.mp4"
+    args = ["render", str(tmp_path / "run"), "--out", str(mp4), "--width", "160", "--height", "96"]
+    assert main([*args, "--quiet"]) == 0
+    assert iio.get_reader(mp4).count_frames() == final["steps"] + 1
 
 
 def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

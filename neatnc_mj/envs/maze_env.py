@@ -11,7 +11,7 @@ from gymnasium import spaces
 from neatnc_mj import cells as cells_mod
 from neatnc_mj import fitness as fit
 from neatnc_mj.maze import Maze, resolve_maze
-from neatnc_mj.sim import Simulator
+from neatnc_mj.sim import Simulator, State
 
 
 def cells_space() -> spaces.Box:
@@ -41,6 +41,7 @@ class MazeEnv(gym.Env):
         width: int = 640,
         height: int = 480,
         camera: str = "top",
+        sense: tuple[str, ...] | None = None,
     ) -> None:
         if observation not in ("radar", "cells"):
             raise ValueError(f"observation must be 'radar' or 'cells', got {observation!r}")
@@ -51,7 +52,11 @@ class MazeEnv(gym.Env):
         self.render_mode = render_mode
         self._render_opts = {"width": width, "height": height, "camera": camera}
         self._renderer = None
-        self.sim = Simulator(self.maze, 1, observe=(observation,))
+        # what the simulator measures: the observation, or more (cells for a video's panel)
+        sense = (observation,) if sense is None else tuple(sense)
+        if observation not in sense:
+            raise ValueError(f"sense {sense!r} must include the observation {observation!r}")
+        self.sim = Simulator(self.maze, 1, observe=sense)
         self.observation_space = (
             spaces.Box(0.0, 1.0, (8,), dtype=np.float32)
             if observation == "radar"
@@ -63,6 +68,11 @@ class MazeEnv(gym.Env):
         self._phases = np.zeros(len(self.maze.movers))
         self._t = 0
         self._return = 0.0
+
+    @property
+    def state(self) -> State:
+        """The simulator's state of the robot after the last reset or step."""
+        return self._state
 
     @property
     def phases(self) -> np.ndarray:
