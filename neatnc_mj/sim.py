@@ -57,6 +57,8 @@ class State:
 
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+TOUCH_SLACK = 0.005
+"""Slack (m) of the broadphase that decides which agents get a final-state contact check."""
 _CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS
 
 
@@ -114,6 +116,7 @@ class Simulator:
         self._mv = np.array(
             [[v.cx, v.cy, v.radius, v.range_x, v.range_y, v.speed] for v in maze.movers]
         ).reshape(-1, 6)
+        self._walls = np.array([[w.x0, w.y0, w.x1, w.y1] for w in maze.walls]).reshape(-1, 4)
         self._goal = np.asarray(maze.goal, dtype=np.float64)
         self._arrive_dist = maze.goal_radius + RADIUS
         self._phase = np.zeros(len(maze.movers))
@@ -267,6 +270,20 @@ class Simulator:
         self._sense(np.array([i]), np.zeros(1, dtype=bool))
         return self.state()
 
+    def _may_touch(self, xy: np.ndarray, movers: np.ndarray) -> np.ndarray:
+        """Whether the chassis at centres ``xy`` (n, 2) can be in contact with a wall or mover: a
+        conservative 2D broadphase (walls and movers are vertical prisms taller than the robot),
+        with 5 mm to spare for a tilted chassis; MuJoCo decides the contact itself."""
+        w = self._walls
+        dx = np.maximum(np.maximum(w[:, 0] - xy[:, :1], 0.0), xy[:, :1] - w[:, 2])
+        dy = np.maximum(np.maximum(w[:, 1] - xy[:, 1:], 0.0), xy[:, 1:] - w[:, 3])
+        reach = (RADIUS + TOUCH_SLACK) ** 2
+        near = ((dx * dx + dy * dy) < reach).any(1)
+        if len(movers):
+            gap = np.hypot(*(xy[:, None, :] - movers[None]).transpose(2, 0, 1)) - self._mv[:, 2]
+            near |= (gap < RADIUS + TOUCH_SLACK).any(1)
+        return near
+
     def _sense(self, idx: np.ndarray, known_hit: np.ndarray) -> None:
         """Pose, speed, final-state contact check, radar, ray fan and cells for agents ``idx``."""
         st = self._state[idx]
@@ -275,14 +292,19 @@ class Simulator:
         self._pose[idx] = poses
         self._speed[idx] = np.hypot(st[:, qv], st[:, qv + 1])
         m, d, a0, hit = self.model, self._scratch, self._radar_adr[0], self._hit_adr
-        if len(self._phase):
-            d.mocap_pos[:] = self._mocap(self._phase).reshape(-1, 3)
+        movers = self.mover_positions()
+        if len(movers):
+            d.mocap_pos[:, :2] = movers
+            d.mocap_pos[:, 2] = MOVER_HEIGHT / 2
+        # the fan sees walls and movers only: place them once for every agent of this step
+        mujoco.mj_kinematics(m, d)
         raw = np.empty((len(idx), 8))
         cells, radar = self._want_cells, self._want_radar
         if cells:
             vec, pnt, dist = self.fan.prepare(poses)
+        check_touch = ~known_hit & self._may_touch(poses[:, :2], movers)
         for j, i in enumerate(idx):
-            check = not known_hit[j]
+            check = check_touch[j]
             if check or radar:
                 mujoco.mj_setState(m, d, st[j], _STATE)
                 mujoco.mj_kinematics(m, d)

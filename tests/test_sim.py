@@ -219,3 +219,44 @@ def test_bad_parameters() -> None:
         Simulator(arena(), 0)
     with pytest.raises(ValueError, match="timestep must divide"):
         Simulator(arena(), 1, timestep=0.03)
+
+
+@pytest.mark.parametrize("maze_name", ["zigzag", "dynamic"])
+def test_touch_broadphase_never_misses_a_mujoco_contact(maze_name: str) -> None:
+    """The cheap 2D test that picks agents for the final-state contact check is conservative:
+    every chassis contact MuJoCo finds at random poses hugging walls and movers is flagged."""
+    import mujoco
+
+    maze = paper_maze(maze_name)
+    sim = Simulator(maze, 1, seed=0)
+    sim.reset()
+    m = sim.model
+    d = mujoco.MjData(m)
+    chassis = m.geom("robot/chassis").id
+    rng = np.random.default_rng(1)
+    movers = sim.mover_positions()
+    d.mocap_pos[:, :2] = movers
+    d.mocap_pos[:, 2] = 0.15
+    found = flagged = 0
+    for _ in range(1500):
+        if rng.random() < 0.5 or not len(movers):
+            w = maze.walls[rng.integers(len(maze.walls))]
+            x, y = rng.uniform(w.x0 - 0.12, w.x1 + 0.12), rng.uniform(w.y0 - 0.12, w.y1 + 0.12)
+        else:
+            cx, cy = movers[rng.integers(len(movers))]
+            a, r = rng.uniform(0, 2 * np.pi), rng.uniform(0.2, 0.32)
+            x, y = cx + r * np.cos(a), cy + r * np.sin(a)
+        h = rng.uniform(-np.pi, np.pi)
+        mujoco.mj_resetData(m, d)
+        d.mocap_pos[:, :2] = movers
+        d.mocap_pos[:, 2] = 0.15
+        d.qpos[:2] = x, y
+        d.qpos[3:7] = np.cos(h / 2), 0, 0, np.sin(h / 2)
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        touch = any(chassis in (c.geom1, c.geom2) for c in d.contact[: d.ncon])
+        may = sim._may_touch(np.array([[x, y]]), movers)[0]
+        found += touch
+        flagged += may
+        assert may or not touch, f"contact at ({x:.3f}, {y:.3f}) missed by the broadphase"
+    assert found > 100 and flagged < 1500  # both cases occur
