@@ -156,12 +156,6 @@ class Simulator:
         mv = self._mv
         return np.stack([mv[:, 0] + np.sin(p) * mv[:, 3], mv[:, 1] + np.cos(p) * mv[:, 4]], -1)
 
-    def _mocap(self, phase: np.ndarray) -> np.ndarray:
-        """(..., n_movers * 3) flattened mocap positions at phases (..., n_movers)."""
-        xy = self.mover_positions(phase)
-        z = np.full(xy.shape[:-1] + (1,), MOVER_HEIGHT / 2)
-        return np.concatenate([xy, z], -1).reshape(*phase.shape[:-1], -1)
-
     # ------------------------------------------------------------ episode
 
     def reset(self, seed: int | None = None, phases: np.ndarray | None = None) -> State:

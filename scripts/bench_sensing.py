@@ -66,8 +66,10 @@ def sense_parts(sim: Simulator, idx: np.ndarray, t: dict[str, float]) -> None:
     q = sim._qpos
     poses = np.stack([st[:, q], st[:, q + 1], headings(st[:, q + 3 : q + 7])], -1)
     m, d, a0 = sim.model, sim._scratch, sim._radar_adr[0]
-    if len(sim._phase):
-        d.mocap_pos[:] = sim._mocap(sim._phase).reshape(-1, 3)
+    movers = sim.mover_positions()
+    if len(movers):
+        d.mocap_pos[:, :2] = movers
+    mujoco.mj_kinematics(m, d)
     raw = np.empty((len(idx), 8))
     t0 = pc()
     vec, pnt, dist = sim.fan.prepare(poses)
