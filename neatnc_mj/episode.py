@@ -38,12 +38,6 @@ class Trace:
         self.radar.append(s.radar[i].copy())
         self.fitness.append(float(fitness_so_far))
 
-    def to_arrays(self) -> dict[str, np.ndarray]:
-        return {
-            k: np.asarray(getattr(self, k))
-            for k in ("poses", "movers", "cells", "radar", "fitness")
-        }
-
 
 @dataclass
 class EpisodeResult:

@@ -504,13 +504,3 @@ def render_map(
     buf = BytesIO()
     Image.fromarray(img).save(buf, format="PNG", optimize=True)
     write_atomic(p, buf.getvalue())
-
-
-def trace_from_arrays(poses: np.ndarray, movers: np.ndarray | None = None) -> Trace:
-    """A Trace from (T, 3) poses (and (T, n_movers, 2) movers), e.g. from another backend."""
-    pa = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
-    tr = Trace()
-    tr.poses = list(pa)
-    if movers is not None:
-        tr.movers = list(np.asarray(movers, dtype=np.float64))
-    return tr

@@ -197,10 +197,8 @@ class Simulator:
             if nm:
                 # movers glide along their formula during the step and end exactly on it
                 ph = self._phase[None, :] + self._frac[:, None] * self._mv[None, :, 5]
-                path = self._mocap_buf
-                path[:, :, 0] = self._mv[:, 0] + np.sin(ph) * self._mv[:, 3]
-                path[:, :, 1] = self._mv[:, 1] + np.cos(ph) * self._mv[:, 4]
-                ctrl[:, :, 2:] = path.reshape(k, -1)
+                self._mocap_buf[:, :, :2] = self.mover_positions(ph)
+                ctrl[:, :, 2:] = self._mocap_buf.reshape(k, -1)
             v, omega = commands(a[running])
             wl, wr = wheel_speeds(v, omega)
             ctrl[:, :, 0] = wl[:, None]
