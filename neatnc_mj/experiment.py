@@ -1,0 +1,437 @@
+"""Experiment sweeps: the paper's grid of independent seeded runs, on local cores or on Ray.
+
+A sweep is a list of jobs keyed (algorithm, maze, seed). Each job is one evolution or PPO run in
+``OUT/runs/KEY/`` (checkpointed as usual) and ends as one row, ``OUT/rows/KEY.json``, written
+atomically by the coordinating process; ``OUT/results.csv`` is rebuilt from the rows after every
+finished job. A sweep started again skips every job that has a row and resumes the others from
+their checkpoints, so a killed sweep never loses or duplicates a row. A job that raises is recorded
+in ``OUT/failed/KEY.txt`` (and retried the next time the sweep is started); a job whose worker
+process dies is retried up to ``retries`` times.
+"""
+
+from __future__ import annotations
+
+import csv
+import fcntl
+import io
+import json
+import multiprocessing as mp
+import os
+import shutil
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from neatnc_mj.io import write_atomic, write_json
+from neatnc_mj.maze import resolve_maze
+
+ALGO_NAMES = ("neat-nc", "neat", "ppo")
+BACKENDS = ("local", "ray")
+CSV_FIELDS = (
+    "key",
+    "algo",
+    "maze",
+    "seed",
+    "fitness",
+    "path_length",
+    "success",
+    "wall_time_s",
+    "generations",
+    "agent_steps",
+)
+
+
+class ExperimentError(ValueError):
+    """A bad sweep request: unknown algorithm or maze, bad budget, a folder in use."""
+
+
+@dataclass(frozen=True)
+class Budget:
+    """The per-run budget: generations and population for NEAT, training steps for PPO."""
+
+    generations: int = 10
+    pop: int = 50
+    steps: int = 500_000
+
+    def of(self, algo: str) -> dict[str, int]:
+        """The part of the budget that ``algo`` uses."""
+        if algo == "ppo":
+            return {"steps": self.steps}
+        return {"generations": self.generations, "pop": self.pop}
+
+
+@dataclass(frozen=True)
+class Job:
+    """One independent run of the grid."""
+
+    algo: str
+    maze: str
+    seed: int
+    budget: Budget = field(default_factory=Budget)
+
+    @property
+    def key(self) -> str:
+        return f"{self.algo}-{maze_label(self.maze)}-s{self.seed}"
+
+
+def maze_label(maze: str) -> str:
+    """The name a maze goes by in keys and reports: a paper maze's name or a file's stem."""
+    from neatnc_mj.maze import ALIASES
+
+    name = ALIASES.get(str(maze), str(maze))
+    return Path(name).stem if ("/" in name or "." in name) else name
+
+
+def plan(
+    mazes: Sequence[str],
+    algos: Sequence[str],
+    runs: int,
+    budget: Budget = Budget(),
+    first_seed: int = 0,
+) -> list[Job]:
+    """The grid, seed-major (every algorithm and maze of seed 0, then of seed 1, ...), so that a
+    sweep stopped early still holds balanced results. Checks everything before anything runs."""
+    if runs < 1:
+        raise ExperimentError(f"--runs must be at least 1, got {runs}")
+    if first_seed < 0:
+        raise ExperimentError(f"--first-seed must be >= 0, got {first_seed}")
+    for name, value, low in (
+        ("--generations", budget.generations, 1),
+        ("--pop", budget.pop, 2),
+        ("--steps", budget.steps, 1),
+    ):
+        if value < low:
+            raise ExperimentError(f"{name} must be at least {low}, got {value}")
+    if not algos or not mazes:
+        raise ExperimentError("give at least one algorithm (--algos) and one maze (--mazes)")
+    for algo in algos:
+        if algo not in ALGO_NAMES:
+            raise ExperimentError(
+                f"unknown algorithm {algo!r} in --algos: choose from {', '.join(ALGO_NAMES)}"
+            )
+    labels: dict[str, str] = {}
+    for maze in mazes:
+        resolve_maze(maze)  # MazeError names the problem
+        label = maze_label(maze)
+        if label in labels and labels[label] != maze:
+            raise ExperimentError(
+                f"mazes {labels[label]!r} and {maze!r} share the name {label!r}: rename one file"
+            )
+        labels[label] = maze
+    if len(set(algos)) != len(algos) or len(labels) != len(mazes):
+        raise ExperimentError("--algos and --mazes must not repeat an entry")
+    seeds = range(first_seed, first_seed + runs)
+    return [Job(a, m, s, budget) for s in seeds for m in mazes for a in algos]
+
+
+# ---------------------------------------------------------------- one job
+
+
+def run_job(job: Job, root: str) -> dict[str, Any]:
+    """Run (or resume) one job in ``root/runs/KEY`` and return its row. Runs in a worker."""
+    folder = Path(root) / "runs" / job.key
+    if job.algo == "ppo":
+        from neatnc_mj.ppo import PPOSpec, train_ppo
+
+        if (folder / "run.json").is_file():
+            _check_stored(folder, job)
+            result = train_ppo(None, folder, resume=True)
+        else:
+            shutil.rmtree(folder, ignore_errors=True)  # a start killed before run.json
+            result = train_ppo(PPOSpec(job.maze, job.budget.steps, job.seed), folder)
+    else:
+        from neatnc_mj.evolve import RunSpec, evolve
+
+        if (folder / "checkpoint.pkl").is_file():
+            _check_stored(folder, job)
+            result = evolve(None, folder, workers=1, resume=True)
+        else:
+            shutil.rmtree(folder, ignore_errors=True)  # a start killed before its checkpoint
+            spec = RunSpec(job.maze, job.algo, job.budget.generations, job.budget.pop, job.seed)
+            result = evolve(spec, folder, workers=1)
+    return make_row(job, result)
+
+
+def _check_stored(folder: Path, job: Job) -> None:
+    """A resumed run must be the job's run (same budget), not a leftover of another sweep."""
+    spec = json.loads((folder / "run.json").read_text())["spec"]
+    want = {"seed": job.seed, **job.budget.of(job.algo)}
+    have = {k: spec.get(k) for k in want}
+    if have != want:
+        raise ExperimentError(f"{folder} holds a run with {have}, but the job asks {want}")
+
+
+def make_row(job: Job, result: dict[str, Any]) -> dict[str, Any]:
+    """The row of a finished job: the figures of the paper's table, in paper units."""
+    return {
+        "key": job.key,
+        "algo": job.algo,
+        "maze": maze_label(job.maze),
+        "seed": job.seed,
+        "fitness": float(result["best_fitness"]),
+        "path_length": float(result["path_length"]),
+        "success": bool(result["success"]),
+        "wall_time_s": float(result["wall_time_s"]),
+        "generations": result.get("generations"),
+        "agent_steps": int(result["agent_steps"]),
+        "budget": job.budget.of(job.algo),
+        "run": f"runs/{job.key}",
+    }
+
+
+# ---------------------------------------------------------------- the results folder
+
+
+class Results:
+    """The results folder of a sweep: rows, failures, the CSV and the sweep's budgets."""
+
+    def __init__(self, root: str | Path) -> None:
+        self.root = Path(root)
+        self.rows_dir = self.root / "rows"
+        self.failed_dir = self.root / "failed"
+
+    def done(self) -> set[str]:
+        """Keys of the jobs that have a row."""
+        if not self.rows_dir.is_dir():
+            return set()
+        return {p.stem for p in self.rows_dir.glob("*.json")}
+
+    def rows(self) -> list[dict[str, Any]]:
+        if not self.rows_dir.is_dir():
+            return []
+        return [json.loads(p.read_text()) for p in sorted(self.rows_dir.glob("*.json"))]
+
+    def record(self, row: dict[str, Any]) -> None:
+        write_json(self.rows_dir / f"{row['key']}.json", row)
+        (self.failed_dir / f"{row['key']}.txt").unlink(missing_ok=True)
+        self.write_csv()
+
+    def record_failure(self, job: Job, error: str) -> None:
+        write_atomic(self.failed_dir / f"{job.key}.txt", error.rstrip() + "\n")
+
+    def write_csv(self) -> None:
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=CSV_FIELDS, extrasaction="ignore", lineterminator="\n")
+        w.writeheader()
+        for row in self.rows():
+            w.writerow(row)
+        write_atomic(self.root / "results.csv", buf.getvalue())
+
+    def register(self, jobs: Sequence[Job]) -> None:
+        """Record the sweep's budgets in ``experiment.json``; refuse a budget that differs from
+        the one this folder's earlier runs of an algorithm had."""
+        from neatnc_mj.evolve import versions
+
+        path = self.root / "experiment.json"
+        meta = json.loads(path.read_text()) if path.is_file() else {"budget": {}}
+        for job in jobs:
+            want = job.budget.of(job.algo)
+            have = meta["budget"].setdefault(job.algo, want)
+            if have != want:
+                opts = " ".join(f"--{k} {v}" for k, v in have.items())
+                raise ExperimentError(
+                    f"{self.root} holds {job.algo} runs with budget {have}: pass {opts} to "
+                    f"continue them, or choose another --out"
+                )
+        meta["versions"] = versions()
+        write_json(path, meta)
+
+    @contextmanager
+    def lock(self) -> Iterator[None]:
+        """Only one sweep at a time in a folder (released even if the process is killed)."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        with open(self.root / ".lock", "w") as f:
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise ExperimentError(
+                    f"another sweep is running in {self.root}: wait for it or choose another --out"
+                ) from None
+            yield
+
+
+# ---------------------------------------------------------------- the sweep
+
+
+@dataclass
+class Progress:
+    """What a progress display gets after every finished, failed or skipped job."""
+
+    total: int
+    done: int = 0
+    failed: int = 0
+    skipped: int = 0
+    running: int = 0
+    last: str = ""
+    """One line about the job that just ended."""
+    t0: float = field(default_factory=time.perf_counter)
+
+    @property
+    def left(self) -> int:
+        return self.total - self.done - self.failed - self.skipped
+
+    @property
+    def elapsed_s(self) -> float:
+        return time.perf_counter() - self.t0
+
+    def eta_s(self) -> float | None:
+        """Seconds left at the rate jobs finished so far (None before the first)."""
+        if self.done == 0:
+            return None
+        return (time.perf_counter() - self.t0) / self.done * self.left
+
+
+Runner = Callable[[Job, str], dict[str, Any]]
+
+
+def run_experiment(
+    jobs: Sequence[Job],
+    root: str | Path,
+    *,
+    backend: str = "local",
+    n_jobs: int | None = None,
+    address: str | None = None,
+    retries: int = 2,
+    on_progress: Callable[[Progress], None] | None = None,
+    runner: Runner = run_job,
+) -> Progress:
+    """Run every job of ``jobs`` that has no row yet in ``root``; return the final counts."""
+    if backend not in BACKENDS:
+        raise ExperimentError(f"unknown backend {backend!r}: choose {' or '.join(BACKENDS)}")
+    if n_jobs is not None and n_jobs < 1:
+        raise ExperimentError(f"--jobs must be at least 1, got {n_jobs}")
+    if retries < 0:
+        raise ExperimentError(f"--retries must be >= 0, got {retries}")
+    if backend == "local" and address is not None:
+        raise ExperimentError("--address is for --backend ray")
+    res = Results(root)
+    with res.lock():
+        res.register(jobs)
+        done = res.done()
+        todo = [j for j in jobs if j.key not in done]
+        prog = Progress(total=len(jobs), skipped=len(jobs) - len(todo))
+        notify = on_progress or (lambda p: None)
+        notify(prog)
+        if todo:
+            n = n_jobs or os.cpu_count() or 1
+            run = _run_local if backend == "local" else _run_ray
+            run(todo, res, n, address, retries, prog, notify, runner)
+        res.write_csv()
+    return prog
+
+
+def _finished(res: Results, prog: Progress, job: Job, row: dict[str, Any]) -> None:
+    res.record(row)
+    prog.done += 1
+    ok = "reached the goal" if row["success"] else "no goal"
+    prog.last = (
+        f"{job.key}: fitness {row['fitness']:.1f}, {ok}, path {row['path_length']:.0f} cm, "
+        f"{row['wall_time_s']:.0f} s"
+    )
+
+
+def _failed(res: Results, prog: Progress, job: Job, error: str) -> None:
+    res.record_failure(job, error)
+    prog.failed += 1
+    first = error.strip().splitlines()[-1] if error.strip() else "failed"
+    prog.last = f"{job.key}: FAILED ({first}); see {res.failed_dir / (job.key + '.txt')}"
+
+
+def _describe(e: BaseException) -> str:
+    import traceback
+
+    return "".join(traceback.format_exception(type(e), e, e.__traceback__))
+
+
+def _run_local(
+    todo: list[Job],
+    res: Results,
+    n: int,
+    address: str | None,
+    retries: int,
+    prog: Progress,
+    notify: Callable[[Progress], None],
+    runner: Runner,
+) -> None:
+    attempts: dict[str, int] = {}
+    queue = list(todo)
+    while queue:
+        pool = ProcessPoolExecutor(min(n, len(queue)), mp_context=mp.get_context("spawn"))
+        try:
+            futures = {pool.submit(runner, job, str(res.root)): job for job in queue}
+            queue = []
+            prog.running = min(n, len(futures))
+            notify(prog)
+            for f in as_completed(futures):
+                job = futures[f]
+                try:
+                    row = f.result()
+                except BrokenProcessPool:
+                    attempts[job.key] = attempts.get(job.key, 0) + 1
+                    if attempts[job.key] <= retries:
+                        queue.append(job)
+                        continue
+                    _failed(res, prog, job, f"the worker process died {attempts[job.key]} times")
+                except Exception as e:
+                    _failed(res, prog, job, _describe(e))
+                else:
+                    _finished(res, prog, job, row)
+                prog.running = min(n, prog.left - len(queue))
+                notify(prog)
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
+
+
+def _run_ray(
+    todo: list[Job],
+    res: Results,
+    n: int,
+    address: str | None,
+    retries: int,
+    prog: Progress,
+    notify: Callable[[Progress], None],
+    runner: Runner,
+) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise ExperimentError(
+            "the Ray backend needs the 'ray' extra: pip install -e \".[ray]\""
+        ) from None
+    started = not ray.is_initialized()
+    if started:
+        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
+        if address is None:
+            kwargs["num_cpus"] = n  # a local instance with --jobs CPUs
+        ray.init(address=address, **kwargs)
+    try:
+        cpus = int(ray.cluster_resources().get("CPU", n))
+        remote = ray.remote(num_cpus=1, max_retries=retries, retry_exceptions=False)(runner)
+        root = str(res.root.resolve())
+        refs = {remote.remote(job, root): job for job in todo}
+        prog.running = min(cpus, len(refs))
+        notify(prog)
+        while refs:
+            ready, _ = ray.wait(list(refs), num_returns=1)
+            for ref in ready:
+                job = refs.pop(ref)
+                try:
+                    row = ray.get(ref)
+                except ray.exceptions.RayTaskError as e:
+                    _failed(res, prog, job, str(e))
+                except ray.exceptions.RayError as e:  # worker or node died, retries used up
+                    _failed(res, prog, job, f"{type(e).__name__} after {retries} retries: {e}")
+                else:
+                    _finished(res, prog, job, row)
+                prog.running = min(cpus, len(refs))
+                notify(prog)
+    finally:
+        if started:
+            ray.shutdown()
