@@ -1,0 +1,336 @@
+"""The Markdown report of an experiment folder: our Table 3 and tests beside the paper's, Dunn
+matrices, critical-difference and convergence figures, links to winner videos.
+
+It only reads the folder that ``neatnc experiment`` fills (``experiment.json``,
+``rows/KEY.json``, ``runs/KEY/{stats,checkpoint}.json``, ``runs/KEY/best.mp4``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import warnings
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from neatnc_mj import stats as st
+from neatnc_mj.io import write_atomic
+from neatnc_mj.plots import convergence_plot
+
+MAZE_NUMBER = {"smaze": 1, "dynamic": 2, "zigzag": 3}
+"""The paper's maze numbers (maze 1 = S-maze, 2 = dynamic, 3 = zigzag)."""
+
+ALGO_LABELS = {"neat-nc": "NEAT-NC", "neat": "NEAT", "ppo": "PPO"}
+
+
+class PaperRow(NamedTuple):
+    """One line of the paper's Table 3: means over 30 runs."""
+
+    fitness: float
+    path: float  # cm
+    time: float  # s, Ryzen 7 4800H; the paper's code drew at 60 fps, so mostly that frame cap
+    success: float  # %
+
+
+# The NEAT-NC paper's Table 3 (30 runs per algorithm and maze), as printed (66.33% and 47% are
+# not multiples of 1/30 there).
+PAPER_TABLE: dict[tuple[str, str], PaperRow] = {
+    ("smaze", "neat-nc"): PaperRow(9208.49, 1900.63, 176.20, 93.33),
+    ("smaze", "neat"): PaperRow(5999.04, 2049.02, 288.57, 66.33),
+    ("smaze", "ppo"): PaperRow(6226.21, 2048.65, 1489.49, 63.33),
+    ("dynamic", "neat-nc"): PaperRow(10577.67, 832.66, 128.77, 100.0),
+    ("dynamic", "neat"): PaperRow(4860.54, 762.46, 218.98, 47.0),
+    ("dynamic", "ppo"): PaperRow(1781.44, 1409.18, 1040.66, 16.67),
+    ("zigzag", "neat-nc"): PaperRow(6267.78, 2120.53, 186.89, 70.0),
+    ("zigzag", "neat"): PaperRow(2281.24, 2259.63, 307.27, 23.33),
+    ("zigzag", "ppo"): PaperRow(798.54, 2072.86, 1475.03, 6.67),
+}
+
+# The paper's p-values per maze, three algorithms: Kruskal-Wallis on fitness and on path
+# length, chi-square on success.
+PAPER_P: dict[str, tuple[float, float, float]] = {
+    "smaze": (4.07e-11, 1.74e-4, 0.01),
+    "dynamic": (1.85e-09, 1.79e-06, 1.60e-08),
+    "zigzag": (3.01e-08, 0.042, 4.79e-07),
+}
+
+
+class ReportError(ValueError):
+    """The results folder cannot be reported on: printed as one line."""
+
+
+def format_p(p: float) -> str:
+    """A p-value as the report prints it: 3 significant digits, scientific below 0.001."""
+    if p is None or math.isnan(p):
+        return "undefined"
+    return f"{p:.2e}" if p < 1e-3 else f"{p:.3g}"
+
+
+def _num(x: float | None, digits: int = 2) -> str:
+    return "—" if x is None or not math.isfinite(x) else f"{x:.{digits}f}"
+
+
+def _label(algo: str) -> str:
+    return ALGO_LABELS.get(algo, algo)
+
+
+def _maze_label(maze: str) -> str:
+    return f"{MAZE_NUMBER[maze]} ({maze})" if maze in MAZE_NUMBER else maze
+
+
+def _read_json(path: Path) -> Any | None:
+    """The JSON in ``path``; None if it is missing, a warning and None if it is unreadable."""
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError) as e:
+        warnings.warn(f"{path}: skipped, not readable JSON ({e})", stacklevel=3)
+        return None
+
+
+def load_rows(root: str | Path) -> list[dict[str, Any]]:
+    """The finished jobs' rows of ``root/rows/*.json`` (each with ``key``, ``algo``, ``maze``)."""
+    rows = []
+    for path in sorted(Path(root, "rows").glob("*.json")):
+        row = _read_json(path)
+        if not isinstance(row, dict) or not {"algo", "maze"} <= row.keys():
+            if row is not None:
+                warnings.warn(f"{path}: skipped, not a row (no algo/maze)", stacklevel=2)
+            continue
+        row.setdefault("key", path.stem)
+        rows.append(row)
+    return rows
+
+
+def _run_dir(root: Path, row: Mapping[str, Any]) -> Path:
+    return root / (row.get("run") or f"runs/{row['key']}")
+
+
+def _sort_mazes(mazes: Sequence[str]) -> list[str]:
+    return sorted(set(mazes), key=lambda m: (MAZE_NUMBER.get(m, 99), m))
+
+
+def _table(header: Sequence[str], lines: Sequence[Sequence[str]]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return out + ["| " + " | ".join(line) + " |" for line in lines]
+
+
+def _mean(xs: Sequence[float]) -> float:
+    return float(np.mean(xs)) if len(xs) else math.nan
+
+
+def _header(
+    root: Path, out: Path, rows: list[dict], mazes: list[str], algos: list[str]
+) -> list[str]:
+    exp = _read_json(root / "experiment.json")
+    budget = exp.get("budget") if isinstance(exp, dict) else None
+    cmd = f"neatnc report {root}" + ("" if out == root / "report.md" else f" --out {out}")
+    n = Counter((r["maze"], r["algo"]) for r in rows)
+    lines = ["# NEAT-NC experiment report", ""]
+    lines += [f"Results folder `{root}`; regenerate this report with `{cmd}`.", ""]
+    lines += ["## What was run", "", "Finished runs per algorithm and maze:", ""]
+    lines += _table(
+        ["algorithm", *map(_maze_label, mazes)],
+        [[_label(a), *(str(n.get((m, a), 0)) for m in mazes)] for a in algos],
+    )
+    lines += ["", "Budgets (`experiment.json`):", ""]
+    if isinstance(budget, dict) and budget:
+        for a in st.sort_algos(budget):
+            b = budget[a]
+            text = ", ".join(f"{k} {v}" for k, v in b.items()) if isinstance(b, dict) else str(b)
+            lines.append(f"- {_label(a)}: {text}")
+    else:
+        lines.append("- not recorded (no `budget` in experiment.json)")
+    wall = sum(float(r.get("wall_time_s") or 0.0) for r in rows)
+    lines += [
+        "",
+        f"Total wall time, summed over the {len(rows)} run(s): {wall:.0f} s ({wall / 3600:.2f} h); "
+        "runs in parallel overlap, so the sweep took less real time.",
+        "",
+    ]
+    return lines
+
+
+def _results(mazes: list[str], by_maze: dict[str, list[dict]]) -> list[str]:
+    lines = ["## Results beside the paper (Table 3)", ""]
+    lines += [
+        "Each cell is *ours / paper*; means over our n runs and the paper's 30. Fitness in the "
+        "paper's units, path length of the final best agent in cm, wall time per run in s, "
+        "success rate. The paper's times (Ryzen 7 4800H) are mostly its 60 fps drawing cap, "
+        "so times compare only loosely. Fitness spread is ours only.",
+        "",
+    ]
+    body = []
+    for m in mazes:
+        rows = by_maze[m]
+        for a in st.sort_algos(r["algo"] for r in rows):
+            mine = [r for r in rows if r["algo"] == a]
+            fit = st.by_algo(mine, "fitness")[a]
+            path = st.by_algo(mine, "path_length")[a]
+            time = st.by_algo(mine, "wall_time_s")[a]
+            rate = 100.0 * _mean([bool(r.get("success")) for r in mine])
+            q1, med, q3 = np.percentile(fit, [25, 50, 75]) if fit else (math.nan,) * 3
+            sd = float(np.std(fit, ddof=1)) if len(fit) > 1 else math.nan
+            pr = PAPER_TABLE.get((m, a))
+            body.append(
+                [
+                    _maze_label(m),
+                    _label(a),
+                    str(len(mine)),
+                    f"{_num(_mean(fit))} / {_num(pr.fitness) if pr else '—'}",
+                    f"{_num(sd)}; {_num(med)} [{_num(q1)}, {_num(q3)}]",
+                    f"{_num(_mean(path))} / {_num(pr.path) if pr else '—'}",
+                    f"{_num(_mean(time))} / {_num(pr.time) if pr else '—'}",
+                    f"{rate:.2f}% / {f'{pr.success:g}%' if pr else '—'}",
+                ]
+            )
+    header = ["maze", "algorithm", "n", "fitness", "fitness sd; median [Q1, Q3]", "path (cm)"]
+    return lines + _table([*header, "time (s)", "success"], body) + [""]
+
+
+def _tests(mazes: list[str], tests: dict[str, dict]) -> list[str]:
+    lines = ["## Significance tests", ""]
+    lines += [
+        "Kruskal-Wallis on fitness and on path length, chi-square on success (scipy's default "
+        "correction: Yates' only for 2 algorithms). Each cell is *ours / paper*.",
+        "",
+    ]
+    body, notes = [], []
+    for m in mazes:
+        t = tests[m]
+        paper = PAPER_P.get(m)
+        cells = []
+        for i, name in enumerate(("fitness", "path", "success")):
+            cells.append(f"{format_p(t[name])} / {format_p(paper[i]) if paper else '—'}")
+            if t["undefined"][name]:
+                notes.append(f"- maze {_maze_label(m)}, {name}: undefined, {t['undefined'][name]}.")
+        n = ", ".join(f"{_label(a)} {t['n'][a]}" for a in t["algos"])
+        body.append([_maze_label(m), n, *cells])
+        if len(t["algos"]) < 3:
+            present = ", ".join(map(_label, t["algos"]))
+            notes.append(
+                f"- maze {_maze_label(m)}: only {present} ran, so the tests compare only the "
+                f"algorithms present ({len(t['algos'])}), not the paper's three."
+            )
+    header = ["maze", "runs (n)", "fitness (KW)", "path (KW)", "success (chi-square)"]
+    return lines + _table(header, body) + ([""] + notes if notes else []) + [""]
+
+
+def _dunn_table(groups: Mapping[str, Sequence[float]]) -> list[str]:
+    d = st.dunn(groups)
+    names = list(d.index)
+    body = [
+        [f"**{_label(a)}**"] + ["—" if a == b else format_p(float(d.loc[a, b])) for b in names]
+        for a in names
+    ]
+    return _table(["", *map(_label, names)], body)
+
+
+def _posthoc(mazes: list[str], by_maze: dict[str, list[dict]], fig_dir: Path) -> list[str]:
+    lines = ["## Post-hoc tests: Dunn (Holm) and critical-difference diagrams", ""]
+    lines += [
+        "Dunn's test p-values (tie-corrected, two-sided, Holm-adjusted) per pair. The diagrams "
+        "place each algorithm at its mean rank in the pooled runs (1 = best: highest fitness, "
+        "shortest path); a bar joins algorithms that Dunn's test does not tell apart (p > 0.05).",
+        "",
+    ]
+    labels = {"fitness": ("fitness", True), "path length": ("path_length", False)}
+    for m in mazes:
+        rows = by_maze[m]
+        lines += [f"### Maze {_maze_label(m)}", ""]
+        if len({r["algo"] for r in rows}) < 2:
+            lines += ["Only one algorithm: nothing to compare.", ""]
+            continue
+        for name, (field, higher) in labels.items():
+            groups = {_label(a): v for a, v in st.by_algo(rows, field).items()}
+            lines += [f"Dunn p-values on {name}:", "", *_dunn_table(st.by_algo(rows, field)), ""]
+            if not any(groups.values()):
+                continue
+            png = f"cd-{m}-{name.split()[0]}.png"
+            better = "higher is better" if higher else "shorter is better"
+            st.cd_diagram(
+                groups, higher, fig_dir / png, f"maze {_maze_label(m)}: {name} ({better})"
+            )
+            lines += [f"![critical-difference diagram, {name}](figures/{png})", ""]
+    return lines
+
+
+def _convergence(
+    root: Path, mazes: list[str], by_maze: dict[str, list[dict]], fig_dir: Path
+) -> list[str]:
+    lines = ["## Convergence", ""]
+    lines += [
+        "NEAT algorithms: best fitness of each generation (a run that stopped early at the "
+        "threshold keeps its last value). PPO: episode return per 4096-step bin. Lines are "
+        "means over runs, bands span min to max.",
+        "",
+    ]
+    for m in mazes:
+        neat: dict[str, list] = {}
+        ppo = []
+        for r in by_maze[m]:
+            d = _run_dir(root, r)
+            if r["algo"] == "ppo":
+                ck = _read_json(d / "checkpoint.json")
+                if isinstance(ck, dict) and ck.get("episodes"):
+                    ppo.append(ck)
+            elif isinstance(s := _read_json(d / "stats.json"), list) and s:
+                neat.setdefault(r["algo"], []).append(s)
+        if not neat and not ppo:
+            continue
+        neat = {a: neat[a] for a in st.sort_algos(neat)}
+        png = f"convergence-{m}.png"
+        convergence_plot(neat, ppo, fig_dir / png, f"maze {_maze_label(m)}", ALGO_LABELS)
+        lines += [f"### Maze {_maze_label(m)}", "", f"![convergence](figures/{png})", ""]
+    return lines
+
+
+def _videos(root: Path, out: Path, rows: list[dict], mazes: list[str]) -> list[str]:
+    found = []
+    for m in mazes:
+        mine = [r for r in rows if r["maze"] == m]
+        for a in st.sort_algos(r["algo"] for r in mine):
+            for r in sorted((r for r in mine if r["algo"] == a), key=lambda r: r.get("seed", 0)):
+                video = _run_dir(root, r) / "best.mp4"
+                if video.is_file():
+                    link = Path(os.path.relpath(video, out.parent)).as_posix()
+                    found.append(
+                        f"- maze {_maze_label(m)}, {_label(a)}, {r['key']}: [{link}]({link})"
+                    )
+    if not found:
+        return []
+    return ["## Winner videos", "", *found, ""]
+
+
+def write_report(root: str | Path, out: str | Path | None = None) -> Path:
+    """Write the Markdown report of the results folder ``root`` to ``out`` (default
+    ``root/report.md``) and its PNG figures to ``figures/`` beside it; return ``out``."""
+    root = Path(root)
+    if not root.is_dir():
+        raise ReportError(f"{root} is not a folder: give the --out folder of `neatnc experiment`")
+    rows = load_rows(root)
+    if not rows:
+        raise ReportError(
+            f"{root} holds no finished runs (no rows/*.json): "
+            f"run `neatnc experiment --out {root}` first"
+        )
+    out = root / "report.md" if out is None else Path(out)
+    fig_dir = out.parent / "figures"
+    mazes = _sort_mazes([r["maze"] for r in rows])
+    algos = st.sort_algos(r["algo"] for r in rows)
+    by_maze = {m: [r for r in rows if r["maze"] == m] for m in mazes}
+    tests = {m: st.maze_tests(by_maze[m]) for m in mazes}
+    lines = _header(root, out, rows, mazes, algos)
+    lines += _results(mazes, by_maze)
+    lines += _tests(mazes, tests)
+    lines += _posthoc(mazes, by_maze, fig_dir)
+    lines += _convergence(root, mazes, by_maze, fig_dir)
+    lines += _videos(root, out, rows, mazes)
+    write_atomic(out, "\n".join(lines).rstrip() + "\n")
+    return out
