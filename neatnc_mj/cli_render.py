@@ -192,7 +192,7 @@ def render_run(
     width: int = 640,
     height: int = 480,
     shadows: bool = False,
-    antialias: bool = True,
+    antialias: bool = False,
     population: bool = False,
     progress: bool = True,
 ) -> list[Path]:
@@ -285,7 +285,7 @@ def cmd_render(args: argparse.Namespace) -> None:
         width=args.width,
         height=args.height,
         shadows=args.shadows,
-        antialias=not args.no_antialias,
+        antialias=args.antialias,
         population=args.population,
         progress=not args.quiet,
     )
@@ -319,9 +319,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--height", type=int, default=480, help="frame height, even (default 480)")
     s.add_argument("--shadows", action="store_true", help="cast shadows (slower)")
     s.add_argument(
-        "--no-antialias",
+        "--antialias",
         action="store_true",
-        help="no 4x multisampling in the video: about 3x faster on software OpenGL, jagged edges",
+        help="4x multisampling in the video: smoother edges, about 2.5x slower on software "
+        "OpenGL (maps always have it)",
     )
     s.add_argument(
         "--population",

@@ -114,6 +114,44 @@ def _fonts(px: int) -> _Fonts:
     return _FONTS[px]
 
 
+_BACKGROUNDS: dict[int, np.ndarray] = {}
+
+
+def _background(cell: int) -> np.ndarray:
+    """What every panel of cell size ``cell`` shares: the ground, the dial, the labels, the empty
+    speed bar (drawn once, copied per frame)."""
+    if cell in _BACKGROUNDS:
+        return _BACKGROUNDS[cell]
+    lay = PanelLayout(cell)
+    img = np.empty((lay.height, lay.width, 3), dtype=np.uint8)
+    img[:] = PANEL_BG
+    y0, y1, x0, x1 = lay.speed_box
+    img[y0:y1, x0:x1] = UNLIT
+    pil = Image.fromarray(img)
+    draw = ImageDraw.Draw(pil)
+    cx, cy, rad = _dial(lay)
+    draw.ellipse([cx - rad, cy - rad, cx + rad, cy + rad], outline=UNLIT, width=max(1, cell // 6))
+    draw.line([cx + rad * 0.75, cy, cx + rad, cy], fill=UNLIT, width=max(1, cell // 6))  # heading
+    if lay.text_px:
+        f = _fonts(lay.text_px)
+        ty = lay.top + 3 * cell + lay.pad - 1
+        for label, box in (
+            ("walls", lay.grid_box("border")),
+            ("goal", lay.grid_box("place")),
+            ("to goal", lay.dial_box),
+        ):
+            draw.text((box[2], ty), label, fill=(170, 170, 170), font=f.small)
+    bg = np.asarray(pil).copy()
+    bg.flags.writeable = False
+    _BACKGROUNDS[cell] = bg
+    return bg
+
+
+def _dial(lay: PanelLayout) -> tuple[float, float, float]:
+    y0, y1, x0, x1 = lay.dial_box
+    return (x0 + x1 - 1) / 2, (y0 + y1 - 1) / 2, (x1 - x0) / 2 - 1
+
+
 def draw_panel(
     cells: Sequence[float] | np.ndarray,
     *,
@@ -126,27 +164,29 @@ def draw_panel(
     if v.shape != (21,) or not np.isfinite(v).all():
         raise ValueError(f"cells must be 21 finite numbers, got shape {v.shape}")
     lay = PanelLayout(cell)
-    img = np.empty((lay.height, lay.width, 3), dtype=np.uint8)
-    img[:] = PANEL_BG
+    img = _background(cell).copy()
     inset = 1 if cell >= 4 else 0
     for grid, sl, lit in (("border", BORDER, LIT_BORDER), ("place", PLACE, LIT_PLACE)):
         for i, on in enumerate(v[sl] > 0.5):
             y0, y1, x0, x1 = lay.cell_box(grid, i)
             img[y0 + inset : y1 - inset, x0 + inset : x1 - inset] = lit if on else UNLIT
     y0, y1, x0, x1 = lay.speed_box
-    img[y0:y1, x0:x1] = UNLIT
     fill = round(float(np.clip(v[SPEED], 0.0, 1.0)) * (y1 - y0 - 2 * inset))
     if fill:
         img[y1 - inset - fill : y1 - inset, x0 + inset : x1 - inset] = SPEED_FILL
-    pil = Image.fromarray(img)
-    draw = ImageDraw.Draw(pil)
-    y0, y1, x0, x1 = lay.dial_box
-    cx, cy, rad = (x0 + x1 - 1) / 2, (y0 + y1 - 1) / 2, (x1 - x0) / 2 - 1
-    draw.ellipse([cx - rad, cy - rad, cx + rad, cy + rad], outline=UNLIT, width=max(1, cell // 6))
-    draw.line([cx + rad * 0.75, cy, cx + rad, cy], fill=UNLIT, width=max(1, cell // 6))  # heading
     s, c = v[HEAD]
     norm = float(np.hypot(s, c))
+    parts = []
+    if lay.text_px and step is not None:
+        parts.append(f"step {step}")
+    if lay.text_px and fitness is not None:
+        parts.append(f"fitness {fitness:.1f}")
+    if norm == 0 and not parts:
+        return img
+    pil = Image.fromarray(img)
+    draw = ImageDraw.Draw(pil)
     if norm > 0:
+        cx, cy, rad = _dial(lay)
         ux, uy = c / norm, -s / norm  # bearing a: cos a to the right (ahead), sin a up (left)
         tip = (cx + ux * rad * 0.85, cy + uy * rad * 0.85)
         base = (cx - ux * rad * 0.55, cy - uy * rad * 0.55)
@@ -155,22 +195,9 @@ def draw_panel(
         left = (tip[0] - ux * h - uy * h * 0.6, tip[1] - uy * h + ux * h * 0.6)
         right = (tip[0] - ux * h + uy * h * 0.6, tip[1] - uy * h - ux * h * 0.6)
         draw.polygon([tip, left, right], fill=ARROW)
-    if lay.text_px:
+    if parts:
         f = _fonts(lay.text_px)
-        parts = []
-        if step is not None:
-            parts.append(f"step {step}")
-        if fitness is not None:
-            parts.append(f"fitness {fitness:.1f}")
-        if parts:
-            draw.text((lay.pad, lay.pad - 1), "   ".join(parts), fill=(235, 235, 235), font=f.main)
-        ty = lay.top + 3 * cell + lay.pad - 1
-        for label, box in (
-            ("walls", lay.grid_box("border")),
-            ("goal", lay.grid_box("place")),
-            ("to goal", lay.dial_box),
-        ):
-            draw.text((box[2], ty), label, fill=(170, 170, 170), font=f.small)
+        draw.text((lay.pad, lay.pad - 1), "   ".join(parts), fill=(235, 235, 235), font=f.main)
     return np.asarray(pil)
 
 

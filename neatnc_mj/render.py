@@ -449,11 +449,14 @@ def render_video(
     height: int = 480,
     others: Sequence[Trace] = (),
     shadows: bool = False,
-    antialias: bool = True,
+    antialias: bool = False,
     panel: bool = True,
     wrap: Callable[[Iterator[np.ndarray], int], Iterable[np.ndarray]] | None = None,
 ) -> int:
-    """Write the MP4 of a recorded episode; ``wrap(frames, n)`` may add a progress bar."""
+    """Write the MP4 of a recorded episode; ``wrap(frames, n)`` may add a progress bar.
+
+    Videos are drawn without multisampling by default (``antialias``): on software OpenGL that
+    is what makes a 1,000-step episode take seconds, not a minute; maps keep it."""
     _check_out(path, ".mp4")
     with MazeRenderer(maze, width=width, height=height, shadows=shadows, antialias=antialias) as r:
         frames: Iterable[np.ndarray] = trace_frames(
