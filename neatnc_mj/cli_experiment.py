@@ -61,7 +61,7 @@ def cmd_experiment(args: argparse.Namespace) -> None:
         )
         bar.refresh()
 
-    budget = Budget(args.generations, args.pop, args.steps)
+    budget = Budget(args.generations, args.pop, args.steps, args.envs)
     try:
         jobs = plan(_split(args.mazes), _split(args.algos), args.runs, budget, args.first_seed)
         prog = run_experiment(
@@ -120,6 +120,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--generations", type=int, default=10, help="NEAT generations per run (10)")
     s.add_argument("--pop", type=int, default=50, help="NEAT population (50)")
     s.add_argument("--steps", type=int, default=500_000, help="PPO steps per run (500000)")
+    s.add_argument(
+        "--envs", type=int, default=1, help="PPO robots per rollout (1, the paper's; see train-ppo)"
+    )
     s.add_argument("--jobs", type=int, help="runs at once (default: every core)")
     s.add_argument("--backend", default="local", choices=["local", "ray"], help="local or ray")
     s.add_argument(

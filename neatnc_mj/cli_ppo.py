@@ -17,7 +17,9 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
     if args.resume:
         out, spec = Path(args.resume), None
     else:
-        spec = PPOSpec(args.maze, args.steps, args.seed, args.observation, args.n_steps)
+        spec = PPOSpec(
+            args.maze, args.steps, args.seed, args.observation, args.n_steps, envs=args.envs
+        )
         out = Path(args.out or f"runs/ppo-{Path(str(args.maze)).stem}-s{args.seed}")
     bars: list[tqdm] = []
 
@@ -74,6 +76,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="radar (the paper's) or cells",
     )
     s.add_argument("--n-steps", type=int, default=4096, help="rollout length (paper: 4096)")
+    s.add_argument(
+        "--envs",
+        type=int,
+        default=1,
+        help="robots gathering each rollout, stepped together in one simulator (default 1, the "
+        "paper's; 8 or 16 train several times faster, same rollout and batch sizes)",
+    )
     s.add_argument("--resume", metavar="RUN", help="continue the PPO run in folder RUN")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_train_ppo)

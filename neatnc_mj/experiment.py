@@ -57,11 +57,13 @@ class Budget:
     generations: int = 10
     pop: int = 50
     steps: int = 500_000
+    envs: int = 1
+    """PPO robots per rollout (see ``PPOSpec.envs``)."""
 
     def of(self, algo: str) -> dict[str, int]:
         """The part of the budget that ``algo`` uses."""
         if algo == "ppo":
-            return {"steps": self.steps}
+            return {"steps": self.steps, "envs": self.envs}
         return {"generations": self.generations, "pop": self.pop}
 
 
@@ -104,6 +106,7 @@ def plan(
         ("--generations", budget.generations, 1),
         ("--pop", budget.pop, 2),
         ("--steps", budget.steps, 1),
+        ("--envs", budget.envs, 1),
     ):
         if value < low:
             raise ExperimentError(f"{name} must be at least {low}, got {value}")
@@ -143,7 +146,8 @@ def run_job(job: Job, root: str) -> dict[str, Any]:
             result = train_ppo(None, folder, resume=True)
         else:
             shutil.rmtree(folder, ignore_errors=True)  # a start killed before run.json
-            result = train_ppo(PPOSpec(job.maze, job.budget.steps, job.seed), folder)
+            spec = PPOSpec(job.maze, job.budget.steps, job.seed, envs=job.budget.envs)
+            result = train_ppo(spec, folder)
     else:
         from neatnc_mj.evolve import RunSpec, evolve
 

@@ -45,7 +45,11 @@ class PPOSpec:
     seed: int = 0
     observation: str = "radar"
     n_steps: int = PAPER["n_steps"]
+    """Steps per rollout (one PPO update), all envs together."""
     batch_size: int = PAPER["batch_size"]
+    envs: int = 1
+    """Robots gathering each rollout (``n_steps / envs`` steps each), stepped together in one
+    simulator (``MazeVecEnv``); 1 is the paper's single env."""
 
 
 def _sb3() -> Any:
@@ -143,6 +147,11 @@ def train_ppo(
                 f"need 2 <= batch_size <= n_steps, got batch {spec.batch_size}, n_steps "
                 f"{spec.n_steps}"
             )
+        if spec.envs < 1 or spec.n_steps % spec.envs:
+            raise PPOError(
+                f"--envs must be >= 1 and divide the rollout of {spec.n_steps} steps, got "
+                f"{spec.envs} (try 8 or 16)"
+            )
         if spec.observation not in ("radar", "cells"):
             raise PPOError(f"--observation must be radar or cells, got {spec.observation!r}")
         maze = resolve_maze(spec.maze)
@@ -155,7 +164,12 @@ def train_ppo(
     import torch
 
     torch.set_num_threads(1)  # a [128, 128] MLP: threads cost more than they give on few cores
-    env = make_env(maze, spec.observation, spec.seed)
+    if spec.envs == 1:
+        env = make_env(maze, spec.observation, spec.seed)
+    else:
+        from neatnc_mj.envs.vec_env import MazeVecEnv
+
+        env = MazeVecEnv(maze, spec.envs, spec.observation)
     ckpt, meta_path = out / "checkpoint.zip", out / "checkpoint.json"
     if ckpt.is_file():
         model = sb3.PPO.load(ckpt, env=env, device="cpu")
@@ -166,7 +180,7 @@ def train_ppo(
             env,
             gamma=PAPER["gamma"],
             gae_lambda=PAPER["gae_lambda"],
-            n_steps=spec.n_steps,
+            n_steps=spec.n_steps // spec.envs,
             batch_size=spec.batch_size,
             learning_rate=PAPER["learning_rate"],
             policy_kwargs={"net_arch": list(PAPER["net_arch"])},

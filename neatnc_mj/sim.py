@@ -2,9 +2,11 @@
 
 Every agent is its own rollout of one shared single-robot model, so agents never see or touch
 each other; all share the movers' trajectory (one set of phases per episode, drawn from the
-simulator's generator). The substeps of a control step run in C through ``mujoco.rollout``
-(threaded when ``threads > 1``); the chassis contact sensor is read at every substep, and an
-agent that touches a wall or mover is stopped at the state where the touch was detected.
+simulator's generator), unless ``reset_agents`` gives agents their own phases and episodes
+(many independent envs in one simulator, for RL). The substeps of a control step run in C
+through ``mujoco.rollout`` (threaded when ``threads > 1``); the chassis contact sensor is read at
+every substep, and an agent that touches a wall or mover is stopped at the state where the touch
+was detected.
 An agent that has collided or arrived is frozen and costs no physics.
 """
 
@@ -48,7 +50,7 @@ class State:
     radar: np.ndarray
     """(n, 8) rangefinder distance / range, ray k at heading + k x 45 deg, 1.0 for nothing."""
     movers: np.ndarray
-    """(n_movers, 2) mover centres (m)."""
+    """(n_movers, 2) mover centres (m); (n, n_movers, 2) once agents have their own phases."""
 
     @property
     def done(self) -> np.ndarray:
@@ -120,6 +122,8 @@ class Simulator:
         self._goal = np.asarray(maze.goal, dtype=np.float64)
         self._arrive_dist = maze.goal_radius + RADIUS
         self._phase = np.zeros(len(maze.movers))
+        self._own: np.ndarray | None = None
+        """(n, n_movers) phases of each agent, once ``reset_agents`` gave them their own."""
         n = n_agents
         self._state = np.zeros((n, self._nstate))
         self._pose = np.zeros((n, 3))
@@ -133,6 +137,7 @@ class Simulator:
         k, nm = self.substeps, len(maze.movers)
         self._frac = np.arange(1, k + 1) / k
         self._mocap_buf = np.full((k, nm, 3), MOVER_HEIGHT / 2)
+        self._mocap_own: np.ndarray | None = None
         self._ctrl = np.zeros((n, k, 2 + 3 * nm))
         self._out_state = np.zeros((n, k, self._nstate))
         self._out_sens = np.zeros((n, k, m.nsensordata))
@@ -151,7 +156,7 @@ class Simulator:
     # ------------------------------------------------------------ movers
 
     def mover_positions(self, phase: np.ndarray | None = None) -> np.ndarray:
-        """(n_movers, 2) mover centres at ``phase`` (default: the current phases)."""
+        """Mover centres (..., n_movers, 2) at ``phase`` (default: the current shared phases)."""
         p = self._phase if phase is None else np.asarray(phase)
         mv = self._mv
         return np.stack([mv[:, 0] + np.sin(p) * mv[:, 3], mv[:, 1] + np.cos(p) * mv[:, 4]], -1)
@@ -170,6 +175,7 @@ class Simulator:
             self._phase = np.array(phases, dtype=np.float64).reshape(-1)
             if self._phase.shape != (nm,):
                 raise ValueError(f"phases must hold {nm} values (one per mover), got {phases!r}")
+        self._own = None
         d = self._scratch
         mujoco.mj_resetData(self.model, d)
         st = np.zeros(self._nstate)
@@ -194,11 +200,16 @@ class Simulator:
         r = len(running)
         if r:
             ctrl = self._ctrl[:r]
-            if nm:
-                # movers glide along their formula during the step and end exactly on it
+            # movers glide along their formula during the step and end exactly on it
+            if nm and self._own is None:
                 ph = self._phase[None, :] + self._frac[:, None] * self._mv[None, :, 5]
                 self._mocap_buf[:, :, :2] = self.mover_positions(ph)
                 ctrl[:, :, 2:] = self._mocap_buf.reshape(k, -1)
+            elif nm:
+                ph = self._own[running, None, :] + self._frac[None, :, None] * self._mv[:, 5]
+                buf = self._mocap_own[:r]
+                buf[..., :2] = self.mover_positions(ph)
+                ctrl[:, :, 2:] = buf.reshape(r, k, -1)
             v, omega = commands(a[running])
             wl, wr = wheel_speeds(v, omega)
             ctrl[:, :, 0] = wl[:, None]
@@ -218,6 +229,8 @@ class Simulator:
             )
         if nm:
             self._phase = self._phase + self._mv[:, 5]
+            if self._own is not None:
+                self._own += self._mv[:, 5]
         self.t += 1
         if not r:
             return self.state()
@@ -249,6 +262,27 @@ class Simulator:
         self._arrived[running] = near & ~self._collided[running]
         return self.state()
 
+    def reset_agents(self, idx: np.ndarray, phases: np.ndarray) -> State:
+        """Start a new episode for agents ``idx`` only, each with its own mover ``phases``
+        (len(idx), n_movers); the others go on. From then on every agent has its own movers."""
+        idx = np.asarray(idx, dtype=np.intp).reshape(-1)
+        nm = len(self.maze.movers)
+        ph = np.array(phases, dtype=np.float64).reshape(len(idx), nm)
+        if self._own is None:
+            self._own = np.tile(self._phase, (self.n_agents, 1))
+            self._mocap_own = np.full((self.n_agents, self.substeps, nm, 3), MOVER_HEIGHT / 2)
+        self._own[idx] = ph
+        d = self._scratch
+        mujoco.mj_resetData(self.model, d)
+        st = np.zeros(self._nstate)
+        mujoco.mj_getState(self.model, d, st, _STATE)
+        self._state[idx] = st
+        self._path[idx] = 0.0
+        self._collided[idx] = False
+        self._arrived[idx] = False
+        self._sense(idx, np.zeros(len(idx), dtype=bool))
+        return self.state()
+
     def place(self, i: int, x: float, y: float, heading: float) -> State:
         """Put agent ``i`` at ``(x, y)`` facing ``heading`` (rad) and sense again (for tests).
 
@@ -263,7 +297,8 @@ class Simulator:
         return self.state()
 
     def _may_touch(self, xy: np.ndarray, movers: np.ndarray) -> np.ndarray:
-        """Whether the chassis at centres ``xy`` (n, 2) can be in contact with a wall or mover: a
+        """Whether the chassis at centres ``xy`` (n, 2) can be in contact with a wall or a mover
+        (``movers``: (n_movers, 2) shared, or (n, n_movers, 2) per agent): a
         conservative 2D broadphase (walls and movers are vertical prisms taller than the robot),
         with 5 mm to spare for a tilted chassis; MuJoCo decides the contact itself."""
         w = self._walls
@@ -272,7 +307,8 @@ class Simulator:
         reach = (RADIUS + TOUCH_SLACK) ** 2
         near = ((dx * dx + dy * dy) < reach).any(1)
         if len(movers):
-            gap = np.hypot(*(xy[:, None, :] - movers[None]).transpose(2, 0, 1)) - self._mv[:, 2]
+            rel = xy[:, None, :] - (movers if movers.ndim == 3 else movers[None])
+            gap = np.hypot(rel[..., 0], rel[..., 1]) - self._mv[:, 2]
             near |= (gap < RADIUS + TOUCH_SLACK).any(1)
         return near
 
@@ -284,12 +320,15 @@ class Simulator:
         self._pose[idx] = poses
         self._speed[idx] = np.hypot(st[:, qv], st[:, qv + 1])
         m, d, a0, hit = self.model, self._scratch, self._radar_adr[0], self._hit_adr
-        movers = self.mover_positions()
-        if len(movers):
-            d.mocap_pos[:, :2] = movers
+        own = self._own is not None
+        movers = self.mover_positions(self._own[idx] if own else None)
+        if len(self._mv):
             d.mocap_pos[:, 2] = MOVER_HEIGHT / 2
-        # the fan sees walls and movers only: place them once for every agent of this step
-        mujoco.mj_kinematics(m, d)
+            if not own:
+                d.mocap_pos[:, :2] = movers
+        if not own:
+            # the fan sees walls and movers only: place them once for every agent of this step
+            mujoco.mj_kinematics(m, d)
         raw = np.empty((len(idx), 8))
         cells, radar = self._want_cells, self._want_radar
         if cells:
@@ -297,6 +336,11 @@ class Simulator:
         check_touch = ~known_hit & self._may_touch(poses[:, :2], movers)
         for j, i in enumerate(idx):
             check = check_touch[j]
+            if own:
+                if len(self._mv):
+                    d.mocap_pos[:, :2] = movers[j]
+                if not (check or radar):
+                    mujoco.mj_kinematics(m, d)  # this agent's movers, for its fan
             if check or radar:
                 mujoco.mj_setState(m, d, st[j], _STATE)
                 mujoco.mj_kinematics(m, d)
@@ -329,5 +373,5 @@ class Simulator:
             arrived=self._arrived.copy(),
             cells=self._cells.copy(),
             radar=self._radar.copy(),
-            movers=self.mover_positions(),
+            movers=self.mover_positions(self._own),
         )
