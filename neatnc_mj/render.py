@@ -13,7 +13,9 @@ no display is set (it must be chosen before ``mujoco`` is first imported).
 from __future__ import annotations
 
 import os
+import queue
 import sys
+import threading
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -35,7 +37,7 @@ from neatnc_mj.panel import (
     panel_cell_px,
     panel_origin,
 )
-from neatnc_mj.world import MOVER_HEIGHT, ROBOT_PREFIX, build_model
+from neatnc_mj.world import MOVER_HEIGHT, ROBOT_PREFIX, build_spec
 
 CAMERAS = {"top": "top", "follow": ROBOT_PREFIX + "follow"}
 """Camera choices -> camera names in the world."""
@@ -47,6 +49,8 @@ MOVER_TRACK_RGBA = (0.85, 0.15, 0.15, 0.25)
 """Where the movers went (faint red), on maps."""
 LINE_PX_PER_HEIGHT = 1 / 160
 """A trail of weight 1 is this many pixels wide per pixel of image height (3 px at 480)."""
+FLOOR_BOX_HALF = 0.001
+"""Half thickness (m) of the box the floor plane is drawn as (top face at z = 0)."""
 SIMPLIFY_TOL = 0.004
 """A trail keeps the path within this distance (m) with as few segments as possible."""
 
@@ -113,6 +117,20 @@ class Marker:
     radius: float = 0.05
 
 
+def _drawing_model(maze: Maze, shadows: bool) -> mujoco.MjModel:
+    """The world as drawn: the floor plane becomes a thin box of the same size and material.
+
+    MuJoCo draws a textured plane as a grid of small quads; with software OpenGL that is about
+    0.4 of a frame's cost at 640 x 480, a box face costs next to nothing and looks the same
+    (pixels differ by a few levels of lighting). Physics never uses this model."""
+    spec = build_spec(maze, shadows=shadows)
+    floor = spec.geom("floor")
+    floor.type = mujoco.mjtGeom.mjGEOM_BOX
+    floor.size = [floor.size[0], floor.size[1], FLOOR_BOX_HALF]
+    floor.pos = [floor.pos[0], floor.pos[1], -FLOOR_BOX_HALF]
+    return spec.compile()
+
+
 class MazeRenderer:
     """Draws poses in the one-robot world of a maze into RGB arrays (``mujoco.Renderer``).
 
@@ -131,7 +149,7 @@ class MazeRenderer:
     ) -> None:
         check_size(width, height)
         self.maze = maze
-        self.model = m = build_model(maze, shadows=shadows)
+        self.model = m = _drawing_model(maze, shadows)
         if not antialias:
             m.vis.quality.offsamples = 0
         m.vis.global_.offwidth = max(int(m.vis.global_.offwidth), width)
@@ -393,6 +411,43 @@ def _check_out(path: str | Path, suffix: str) -> Path:
     return p
 
 
+class _Feeder:
+    """Calls ``sink(item)`` for every ``put`` item in a thread; errors come back to the caller."""
+
+    def __init__(self, sink: Callable[[np.ndarray], object], depth: int = 4) -> None:
+        self._sink = sink
+        self._q: queue.Queue[np.ndarray | None] = queue.Queue(maxsize=depth)
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="mp4-feeder", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while (item := self._q.get()) is not None:
+            if self._error is None:
+                try:
+                    self._sink(item)
+                except BaseException as e:  # reported by put/finish in the caller's thread
+                    self._error = e
+
+    def _check(self) -> None:
+        if self._error is not None:
+            raise self._error
+
+    def put(self, item: np.ndarray) -> None:
+        self._check()
+        self._q.put(item)
+
+    def finish(self) -> None:
+        """Wait until every item went to the sink; raise the sink's error if it had one."""
+        self.stop()
+        self._check()
+
+    def stop(self) -> None:
+        if self._thread.is_alive():
+            self._q.put(None)
+            self._thread.join()
+
+
 def write_mp4(
     path: str | Path, frames: Iterable[np.ndarray], *, fps: float = 10.0, quality: float = 8.0
 ) -> int:
@@ -418,8 +473,12 @@ def write_mp4(
             pixelformat="yuv420p",
             macro_block_size=2,
             ffmpeg_log_level="error",
-            ffmpeg_params=["-movflags", "+faststart"],
+            # veryfast: half the encoding time of x264's default preset at about the same size
+            ffmpeg_params=["-preset", "veryfast", "-movflags", "+faststart"],
         )
+        # the encoder is fed from a thread (pipe writes release the GIL), so drawing the next
+        # frames overlaps with ffmpeg taking the last ones
+        feed = _Feeder(writer.append_data)
         try:
             for f in frames:
                 if shape is None:
@@ -428,9 +487,11 @@ def write_mp4(
                         raise RenderError(f"frames must be (even h, even w, 3), got {f.shape}")
                 elif f.shape != shape:
                     raise RenderError(f"frame {n} has shape {f.shape}, the first had {shape}")
-                writer.append_data(f)
+                feed.put(f)
                 n += 1
+            feed.finish()
         finally:
+            feed.stop()
             writer.close()
         if n == 0:
             raise RenderError("no frames to write")

@@ -1,8 +1,10 @@
 """Env steps per second alone, and PPO training steps per second, in one run.
 
-The paper needed 1,489 s for 500,000 PPO steps on a laptop CPU (336 steps/s):
+The paper needed 1,489 s for 500,000 PPO steps on a laptop CPU (336 steps/s). ``--envs 1,8,16``
+trains with 1 env (the paper's) and with 8 and 16 robots stepped together in one simulator
+(``MazeVecEnv``; the same 4096-step rollout per update):
 
-    python scripts/bench_ppo.py --maze smaze --env-steps 3000 --train-steps 8192
+    python scripts/bench_ppo.py --maze smaze --env-steps 3000 --train-steps 16384 --envs 1,8,16
 """
 
 from __future__ import annotations
@@ -14,39 +16,64 @@ import time
 import numpy as np
 
 from neatnc_mj.envs import MazeEnv
+from neatnc_mj.envs.vec_env import MazeVecEnv
 from neatnc_mj.ppo import PPOSpec, train_ppo
 
 PAPER_STEPS_PER_S = 500_000 / 1489.49
+
+
+def env_rate(maze: str, steps: int, seed: int) -> float:
+    """Random-action steps per second of one ``MazeEnv``."""
+    env = MazeEnv(maze)
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        _, _, term, trunc, _ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        if term or trunc:
+            env.reset()
+    rate = steps / (time.perf_counter() - t0)
+    env.close()
+    return rate
+
+
+def vec_env_rate(maze: str, n: int, steps: int, seed: int) -> float:
+    """Random-action env steps per second of a ``MazeVecEnv`` of ``n`` robots."""
+    venv = MazeVecEnv(maze, n)
+    venv.seed(seed)
+    venv.reset()
+    acts = np.random.default_rng(seed).uniform(-1, 1, (steps // n, n, 2))
+    t0 = time.perf_counter()
+    for a in acts:
+        venv.step(a)
+    rate = len(acts) * n / (time.perf_counter() - t0)
+    venv.close()
+    return rate
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--maze", default="smaze")
     p.add_argument("--env-steps", type=int, default=3000)
-    p.add_argument("--train-steps", type=int, default=8192)
+    p.add_argument("--train-steps", type=int, default=16384)
+    p.add_argument("--envs", default="1,8,16", help="comma-separated env counts to train with")
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args()
+    counts = [int(x) for x in a.envs.split(",")]
 
-    env = MazeEnv(a.maze)
-    rng = np.random.default_rng(a.seed)
-    env.reset(seed=a.seed)
-    t0 = time.perf_counter()
-    for _ in range(a.env_steps):
-        _, _, term, trunc, _ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
-        if term or trunc:
-            env.reset()
-    env_rate = a.env_steps / (time.perf_counter() - t0)
-    env.close()
-
-    with tempfile.TemporaryDirectory() as tmp:
-        r = train_ppo(PPOSpec(a.maze, a.train_steps, a.seed), tmp)
-    ppo_rate = r["agent_steps"] / r["wall_time_s"]
-    print(f"env alone      : {env_rate:8,.0f} steps/s (random actions, {a.maze})")
-    print(f"PPO training   : {ppo_rate:8,.0f} steps/s ({r['agent_steps']:,} steps, paper settings)")
-    print(
-        f"500,000 steps  : {500_000 / ppo_rate:8,.0f} s here vs 1,489 s in the paper "
-        f"({ppo_rate / PAPER_STEPS_PER_S:.1f} x faster)"
-    )
+    print(f"env alone        : {env_rate(a.maze, a.env_steps, a.seed):8,.0f} steps/s (MazeEnv)")
+    for n in counts:
+        if n > 1:
+            rate = vec_env_rate(a.maze, n, a.env_steps, a.seed)
+            print(f"vec env, {n:2d} envs : {rate:8,.0f} steps/s (MazeVecEnv)")
+    for n in counts:
+        with tempfile.TemporaryDirectory() as tmp:
+            r = train_ppo(PPOSpec(a.maze, a.train_steps, a.seed, envs=n), tmp)
+        rate = r["agent_steps"] / r["wall_time_s"]
+        print(
+            f"PPO, {n:2d} env(s)   : {rate:8,.0f} steps/s -> 500,000 steps in "
+            f"{500_000 / rate:5,.0f} s vs 1,489 s in the paper ({rate / PAPER_STEPS_PER_S:.1f} x)"
+        )
 
 
 if __name__ == "__main__":

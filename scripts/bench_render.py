@@ -1,5 +1,5 @@
-"""Frames per second of the renderer (one robot, without and with shadows) and the time to make
-the MP4 of a 1,000-step episode (trail, panel and H.264 encoding included), one run.
+"""Frames per second of the renderer (one robot; as videos draw, with MSAA, with shadows) and the
+time to make the MP4 of a 1,000-step episode (trail, panel and H.264 encoding included), one run.
 
 python scripts/bench_render.py --maze smaze --width 640 --height 480 --frames 100
 """
@@ -85,9 +85,9 @@ def main() -> None:
     with R.MazeRenderer(maze, width=a.width, height=a.height) as r:
         r.render("top")
         gl = gl_renderer()
-    plain = fps(maze, trace, a.width, a.height, a.frames, shadows=False)
-    shadow = fps(maze, trace, a.width, a.height, a.frames, shadows=True)
-    jagged = fps(maze, trace, a.width, a.height, a.frames, shadows=False, antialias=False)
+    plain = fps(maze, trace, a.width, a.height, a.frames, shadows=False, antialias=False)
+    smooth = fps(maze, trace, a.width, a.height, a.frames, shadows=False)
+    shadow = fps(maze, trace, a.width, a.height, a.frames, shadows=True, antialias=False)
     # the whole pipeline on frames spread over the episode (trails grow as it goes)
     stride = max(1, EPISODE // a.frames)
     with tempfile.TemporaryDirectory() as tmp:
@@ -103,12 +103,12 @@ def main() -> None:
         f"maze {maze.name}, {a.width} x {a.height}, MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r}"
         f", OpenGL renderer: {gl}"
     )
-    print(f"render, no shadows : {plain:7.1f} frames/s (pose + draw + read back)")
-    print(f"render, shadows    : {shadow:7.1f} frames/s")
-    print(f"render, no MSAA    : {jagged:7.1f} frames/s (no shadows, antialias=False)")
+    print(f"render, video      : {plain:7.1f} frames/s (no shadows, no MSAA: pose + draw + read)")
+    print(f"render, 4x MSAA    : {smooth:7.1f} frames/s (--antialias; maps)")
+    print(f"render, shadows    : {shadow:7.1f} frames/s (--shadows, no MSAA)")
     print(
-        f"MP4 pipeline       : {per_frame * 1e3:7.1f} ms/frame over {n} frames (trail, panel, "
-        f"H.264), {size / n / 1e3:.1f} kB/frame"
+        f"MP4 pipeline       : {per_frame * 1e3:7.1f} ms/frame over {n} frames (the default "
+        f"video: trail, panel, H.264), {size / n / 1e3:.1f} kB/frame"
     )
     print(
         f"1,000-step episode : {per_frame * EPISODE:7.1f} s for its MP4 at stride 1 "
