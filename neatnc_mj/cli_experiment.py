@@ -91,10 +91,25 @@ def cmd_experiment(args: argparse.Namespace) -> None:
 
 
 def cmd_report(args: argparse.Namespace) -> None:
-    from neatnc_mj.report import ReportError, write_report
+    from neatnc_mj.report import ReportError, best_runs, load_rows, write_report
 
+    root = Path(args.results)
+    out = Path(args.out) if args.out else root / "report.md"
+    videos: dict[str, Path] = {}
     try:
-        path = write_report(args.results, args.out)
+        if args.videos:
+            from neatnc_mj.cli_render import render_run
+
+            if not root.is_dir():
+                raise ReportError(f"{root} is not a folder: give the --out folder of an experiment")
+            for row in best_runs(load_rows(root)):
+                video = out.parent / "videos" / f"{row['key']}.mp4"
+                if not video.is_file():
+                    video.parent.mkdir(parents=True, exist_ok=True)
+                    print(f"rendering {video} (best {row['algo']} run on {row['maze']})")
+                    render_run(root / row["run"], video, progress=not args.quiet)
+                videos[row["key"]] = video
+        path = write_report(root, out, videos)
     except ReportError as e:
         raise UserError(str(e)) from None
     print(f"wrote {path}")
@@ -141,4 +156,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     s.add_argument("results", help="results folder of `neatnc experiment`")
     s.add_argument("--out", help="report file (default: RESULTS/report.md)")
+    s.add_argument(
+        "--videos",
+        action="store_true",
+        help="render the winner of the best run of every algorithm and maze to videos/ beside "
+        "the report, and link them",
+    )
+    s.add_argument("--quiet", action="store_true", help="no progress bars")
     s.set_defaults(func=cmd_report)

@@ -291,26 +291,42 @@ def _convergence(
     return lines
 
 
-def _videos(root: Path, out: Path, rows: list[dict], mazes: list[str]) -> list[str]:
+def _videos(
+    root: Path, out: Path, rows: list[dict], mazes: list[str], extra: Mapping[str, Path]
+) -> list[str]:
     found = []
     for m in mazes:
         mine = [r for r in rows if r["maze"] == m]
         for a in st.sort_algos(r["algo"] for r in mine):
             for r in sorted((r for r in mine if r["algo"] == a), key=lambda r: r.get("seed", 0)):
-                video = _run_dir(root, r) / "best.mp4"
-                if video.is_file():
+                for video in (extra.get(r["key"]), _run_dir(root, r) / "best.mp4"):
+                    if video is None or not Path(video).is_file():
+                        continue
                     link = Path(os.path.relpath(video, out.parent)).as_posix()
-                    found.append(
-                        f"- maze {_maze_label(m)}, {_label(a)}, {r['key']}: [{link}]({link})"
-                    )
+                    what = f"{r['key']} (fitness {r['fitness']:.1f})"
+                    found.append(f"- maze {_maze_label(m)}, {_label(a)}, {what}: [{link}]({link})")
+                    break
     if not found:
         return []
     return ["## Winner videos", "", *found, ""]
 
 
-def write_report(root: str | Path, out: str | Path | None = None) -> Path:
+def best_runs(rows: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    """The highest-fitness row of every (maze, algorithm): the runs worth a video."""
+    best: dict[tuple[str, str], Mapping[str, Any]] = {}
+    for r in rows:
+        k = (r["maze"], r["algo"])
+        if k not in best or r["fitness"] > best[k]["fitness"]:
+            best[k] = r
+    return [best[k] for k in sorted(best)]
+
+
+def write_report(
+    root: str | Path, out: str | Path | None = None, videos: Mapping[str, Path] | None = None
+) -> Path:
     """Write the Markdown report of the results folder ``root`` to ``out`` (default
-    ``root/report.md``) and its PNG figures to ``figures/`` beside it; return ``out``."""
+    ``root/report.md``) and its PNG figures to ``figures/`` beside it; return ``out``.
+    ``videos`` maps run keys to video files to link (besides any ``runs/KEY/best.mp4``)."""
     root = Path(root)
     if not root.is_dir():
         raise ReportError(f"{root} is not a folder: give the --out folder of `neatnc experiment`")
@@ -331,6 +347,6 @@ def write_report(root: str | Path, out: str | Path | None = None) -> Path:
     lines += _tests(mazes, tests)
     lines += _posthoc(mazes, by_maze, fig_dir)
     lines += _convergence(root, mazes, by_maze, fig_dir)
-    lines += _videos(root, out, rows, mazes)
+    lines += _videos(root, out, rows, mazes, videos or {})
     write_atomic(out, "\n".join(lines).rstrip() + "\n")
     return out

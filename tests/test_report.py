@@ -235,3 +235,20 @@ def test_ppo_return_bins() -> None:
     np.testing.assert_array_equal(curves, [[2.0, 10.0, 10.0, 7.0]])
     steps, curves = ppo_return_curves([{"episodes": []}])
     assert steps.size == 0 and curves.size == 0
+
+
+def test_best_runs_get_linked_videos(tmp_path: Path) -> None:
+    from neatnc_mj.report import best_runs, load_rows
+
+    root = make_root(tmp_path / "results")
+    rows = load_rows(root)
+    best = best_runs(rows)
+    assert len(best) == len(ALGOS) * len(MAZES)
+    for b in best:
+        same = [r["fitness"] for r in rows if (r["maze"], r["algo"]) == (b["maze"], b["algo"])]
+        assert b["fitness"] == max(same)
+    video = tmp_path / "docs" / "videos" / f"{best[0]['key']}.mp4"
+    video.parent.mkdir(parents=True)
+    video.write_bytes(b"\x00\x00\x00\x18ftypmp42")
+    md = write_report(root, tmp_path / "docs" / "report.md", {best[0]["key"]: video}).read_text()
+    assert f"[videos/{best[0]['key']}.mp4](videos/{best[0]['key']}.mp4)" in md
