@@ -78,7 +78,7 @@ def test_rows_match_the_runs_and_a_second_sweep_skips_them(tmp_path: Path) -> No
 def test_killed_sweep_restarts_with_one_row_per_job(tmp_path: Path) -> None:
     out = tmp_path / "sweep"
     args = ["--mazes", "smaze", "--algos", "neat-nc,neat", "--runs", "2"]
-    args += ["--generations", "3", "--pop", "8", "--jobs", "1", "--quiet", "--out", str(out)]
+    args += ["--generations", "2", "--pop", "6", "--jobs", "1", "--quiet", "--out", str(out)]
     proc = subprocess.Popen(
         [sys.executable, "-m", "neatnc_mj", "experiment", *args],
         start_new_session=True,
@@ -96,7 +96,7 @@ def test_killed_sweep_restarts_with_one_row_per_job(tmp_path: Path) -> None:
     assert 1 <= len(first) < 4, "kill the sweep while jobs are left"
     assert main(["experiment", *args]) == 0
     keys = sorted(p.stem for p in rows.iterdir())
-    want = sorted(j.key for j in plan(["smaze"], ["neat-nc", "neat"], 2, Budget(3, 8)))
+    want = sorted(j.key for j in plan(["smaze"], ["neat-nc", "neat"], 2, Budget(2, 6)))
     assert keys == want  # exactly one row per job, no temporary files left
     assert sorted(csv_keys(out)) == want
     assert {n: (rows / n).stat().st_mtime_ns for n in first} == first  # not run twice

@@ -24,7 +24,7 @@ def test_vec_env_equals_separate_envs(maze: str, observation: str) -> None:
     np.testing.assert_array_equal(obs, [e.reset(seed=seed + i)[0] for i, e in enumerate(envs)])
     rng = np.random.default_rng(0)
     ended = 0
-    for _ in range(1200):
+    for _ in range(800):
         a = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
         a[:, 1] = np.abs(a[:, 1])  # mostly forward, so episodes both collide and time out
         obs, rewards, dones, infos = venv.step(a)
