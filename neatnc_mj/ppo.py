@@ -32,6 +32,10 @@ PAPER = {
 }
 
 
+TRAIN_THREADS = 1
+"""torch threads for PPO's update phase (acting always uses one)."""
+
+
 class PPOError(ValueError):
     """A bad PPO request: bad budget, missing extra, an out folder in use."""
 
@@ -163,7 +167,7 @@ def train_ppo(
 
     import torch
 
-    torch.set_num_threads(1)  # a [128, 128] MLP: threads cost more than they give on few cores
+    torch.set_num_threads(1)  # acting on a few observations: threads cost more than they give
     if spec.envs == 1:
         env = make_env(maze, spec.observation, spec.seed)
     else:
@@ -211,7 +215,11 @@ def train_ppo(
                 on_progress(int(self.num_timesteps), spec.steps)
             return True
 
+        def _on_rollout_start(self) -> None:
+            torch.set_num_threads(1)
+
         def _on_rollout_end(self) -> None:
+            torch.set_num_threads(TRAIN_THREADS)  # the update's minibatches of 128 use them
             now = time.perf_counter()
             meta["wall_time_s"] += now - self.t0
             self.t0 = now

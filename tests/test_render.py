@@ -117,6 +117,23 @@ def test_write_mp4_is_atomic(tmp_path):
     assert out.read_bytes() == b"old"
 
 
+def test_encoder_thread_errors_reach_the_caller():
+    seen = []
+
+    def sink(frame):
+        seen.append(frame)
+        if len(seen) == 2:
+            raise OSError("ffmpeg pipe closed")
+
+    feed = R._Feeder(sink, depth=1)
+    with pytest.raises(OSError, match="pipe closed"):
+        for k in range(50):  # put notices the failure once the thread has hit it
+            feed.put(np.full((2, 2, 3), k, dtype=np.uint8))
+        feed.finish()
+    feed.stop()
+    assert len(seen) == 2 and [int(f[0, 0, 0]) for f in seen] == [0, 1]  # in order, then stopped
+
+
 # ---------------------------------------------------------------- geometry
 
 
