@@ -1,7 +1,7 @@
 """Frames per second of the renderer (one robot; as videos draw, with MSAA, with shadows) and the
 time to make the MP4 of a 1,000-step episode (trail, panel and H.264 encoding included), one run.
 
-python scripts/bench_render.py --maze smaze --width 640 --height 480 --frames 100
+python scripts/bench_render.py --maze smaze --width 640 --height 480 --frames 200
 """
 
 from __future__ import annotations
@@ -78,7 +78,7 @@ def main() -> None:
     p.add_argument("--maze", default="smaze")
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
-    p.add_argument("--frames", type=int, default=100, help="frames to time in each test")
+    p.add_argument("--frames", type=int, default=200, help="frames to time in each fps test")
     a = p.parse_args()
     maze = resolve_maze(a.maze)
     trace = synthetic_trace(maze, EPISODE)
@@ -88,17 +88,13 @@ def main() -> None:
     plain = fps(maze, trace, a.width, a.height, a.frames, shadows=False, antialias=False)
     smooth = fps(maze, trace, a.width, a.height, a.frames, shadows=False)
     shadow = fps(maze, trace, a.width, a.height, a.frames, shadows=True, antialias=False)
-    # the whole pipeline on frames spread over the episode (trails grow as it goes)
-    stride = max(1, EPISODE // a.frames)
+    # the whole pipeline on a whole 1,000-step episode (trails grow as it goes)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "bench.mp4"
         t0 = time.perf_counter()
-        n = R.render_video(
-            maze, trace, out, stride=stride, width=a.width, height=a.height, fps=10 / stride
-        )
+        n = R.render_video(maze, trace, out, width=a.width, height=a.height, fps=10)
         t_video = time.perf_counter() - t0
         size = out.stat().st_size
-    per_frame = t_video / n
     print(
         f"maze {maze.name}, {a.width} x {a.height}, MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r}"
         f", OpenGL renderer: {gl}"
@@ -107,12 +103,8 @@ def main() -> None:
     print(f"render, 4x MSAA    : {smooth:7.1f} frames/s (--antialias; maps)")
     print(f"render, shadows    : {shadow:7.1f} frames/s (--shadows, no MSAA)")
     print(
-        f"MP4 pipeline       : {per_frame * 1e3:7.1f} ms/frame over {n} frames (the default "
-        f"video: trail, panel, H.264), {size / n / 1e3:.1f} kB/frame"
-    )
-    print(
-        f"1,000-step episode : {per_frame * EPISODE:7.1f} s for its MP4 at stride 1 "
-        f"(extrapolated from {n} frames spread over the episode)"
+        f"1,000-step MP4     : {t_video:7.1f} s = {n / t_video:.1f} frames/s, the default video "
+        f"(trail, panel, H.264 at 10 fps), {size / 1e6:.2f} MB"
     )
 
 
