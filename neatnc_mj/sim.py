@@ -113,6 +113,9 @@ class Simulator:
         self._threads = [mujoco.MjData(m) for _ in range(threads)]
         self._rollout = rollout.Rollout(nthread=threads if threads > 1 else 0)
         self._nstate = mujoco.mj_stateSize(m, _STATE)
+        self._state0 = np.zeros(self._nstate)
+        """The state every episode starts from (the model's reset state)."""
+        mujoco.mj_getState(m, self._scratch, self._state0, _STATE)
         self._qpos = 1  # state layout: time, qpos, qvel, ...
         self._qvel = 1 + m.nq
         self._mv = np.array(
@@ -176,11 +179,7 @@ class Simulator:
             if self._phase.shape != (nm,):
                 raise ValueError(f"phases must hold {nm} values (one per mover), got {phases!r}")
         self._own = None
-        d = self._scratch
-        mujoco.mj_resetData(self.model, d)
-        st = np.zeros(self._nstate)
-        mujoco.mj_getState(self.model, d, st, _STATE)
-        self._state[:] = st
+        self._state[:] = self._state0
         self.t = 0
         self._path[:] = 0.0
         self._collided[:] = False
@@ -272,11 +271,7 @@ class Simulator:
             self._own = np.tile(self._phase, (self.n_agents, 1))
             self._mocap_own = np.full((self.n_agents, self.substeps, nm, 3), MOVER_HEIGHT / 2)
         self._own[idx] = ph
-        d = self._scratch
-        mujoco.mj_resetData(self.model, d)
-        st = np.zeros(self._nstate)
-        mujoco.mj_getState(self.model, d, st, _STATE)
-        self._state[idx] = st
+        self._state[idx] = self._state0
         self._path[idx] = 0.0
         self._collided[idx] = False
         self._arrived[idx] = False
