@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -18,6 +19,10 @@ def _hms(seconds: float | None) -> str:
         return "?"
     s = int(round(seconds))
     return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def cmd_experiment(args: argparse.Namespace) -> None:
@@ -62,6 +67,8 @@ def cmd_experiment(args: argparse.Namespace) -> None:
         bar.refresh()
 
     budget = Budget(args.generations, args.pop, args.steps, args.envs)
+    # `kill` (SIGTERM) stops a sweep like Ctrl-C: rows so far stay, its time is logged.
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         jobs = plan(_split(args.mazes), _split(args.algos), args.runs, budget, args.first_seed)
         prog = run_experiment(
@@ -76,6 +83,7 @@ def cmd_experiment(args: argparse.Namespace) -> None:
     except ExperimentError as e:
         raise UserError(str(e)) from None
     finally:
+        signal.signal(signal.SIGTERM, previous)
         for bar in bars:
             bar.close()
     print(

@@ -24,6 +24,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
@@ -245,6 +246,14 @@ class Results:
         meta["versions"] = versions()
         write_json(path, meta)
 
+    def log_sweep(self, sweep: dict[str, Any]) -> None:
+        """Append one sweep's wall-clock record to ``experiment.json`` (its ``sweeps`` list), so
+        the time the whole grid took is kept beside the per-run times."""
+        path = self.root / "experiment.json"
+        meta = json.loads(path.read_text()) if path.is_file() else {"budget": {}}
+        meta.setdefault("sweeps", []).append(sweep)
+        write_json(path, meta)
+
     @contextmanager
     def lock(self) -> Iterator[None]:
         """Only one sweep at a time in a folder (released even if the process is killed)."""
@@ -324,7 +333,21 @@ def run_experiment(
         if todo:
             n = n_jobs or os.cpu_count() or 1
             run = _run_local if backend == "local" else _run_ray
-            run(todo, res, n, address, retries, prog, notify, runner)
+            started = datetime.now(timezone.utc).isoformat(timespec="seconds")
+            try:
+                run(todo, res, n, address, retries, prog, notify, runner)
+            finally:  # also when interrupted: the time spent on finished runs is kept
+                res.log_sweep(
+                    {
+                        "started": started,
+                        "wall_s": round(prog.elapsed_s, 1),
+                        "finished": prog.done,
+                        "failed": prog.failed,
+                        "jobs": min(n, len(todo)),
+                        "backend": backend,
+                        "interrupted": prog.left > 0,
+                    }
+                )
         res.write_csv()
     return prog
 

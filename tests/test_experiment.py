@@ -73,6 +73,10 @@ def test_rows_match_the_runs_and_a_second_sweep_skips_them(tmp_path: Path) -> No
     assert (again.done, again.skipped) == (0, 2)
     assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "rows").iterdir()} == mtimes
     assert sorted(csv_keys(tmp_path)) == sorted(j.key for j in jobs)
+    # the first sweep's wall-clock time is logged; the second ran nothing and logs nothing
+    (sweep,) = json.loads((tmp_path / "experiment.json").read_text())["sweeps"]
+    assert (sweep["finished"], sweep["failed"], sweep["jobs"]) == (2, 0, 2)
+    assert sweep["interrupted"] is False and 0 < sweep["wall_s"] < 600
 
 
 def test_killed_sweep_restarts_with_one_row_per_job(tmp_path: Path) -> None:
@@ -111,6 +115,33 @@ def test_killed_sweep_restarts_with_one_row_per_job(tmp_path: Path) -> None:
             b["path_length"],
             b["success"],
         )
+
+
+def test_terminated_sweep_logs_its_time_and_resumes(tmp_path: Path) -> None:
+    args = ["--mazes", "smaze", "--algos", "neat-nc", "--runs", "3", "--generations", "2"]
+    args += ["--pop", "6", "--jobs", "1", "--quiet", "--out", str(tmp_path)]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "neatnc_mj", "experiment", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    rows = tmp_path / "rows"
+    deadline = time.monotonic() + 120
+    while not (rows.is_dir() and any(rows.glob("*.json"))) and time.monotonic() < deadline:
+        assert proc.poll() is None, "the sweep ended before it could be stopped"
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGTERM)  # `kill PID`: the coordinating process only
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "neatnc experiment: interrupted"
+    (sweep,) = json.loads((tmp_path / "experiment.json").read_text())["sweeps"]
+    assert sweep["interrupted"] is True and 1 <= sweep["finished"] < 3
+    assert main(["experiment", *args]) == 0
+    assert len(list(rows.glob("*.json"))) == 3
+    sweeps = json.loads((tmp_path / "experiment.json").read_text())["sweeps"]
+    assert [s["interrupted"] for s in sweeps] == [True, False]
+    assert sum(s["finished"] for s in sweeps) == 3
 
 
 def test_local_worker_death_is_retried(tmp_path: Path) -> None:
