@@ -154,7 +154,27 @@ def _header(
         "runs in parallel overlap, so the sweep took less real time.",
         "",
     ]
-    return lines
+    return lines + _sweep_time(exp.get("sweeps") if isinstance(exp, dict) else None, len(rows))
+
+
+def _sweep_time(sweeps: object, n_rows: int) -> list[str]:
+    """The wall-clock time of the sweeps logged in experiment.json, if any."""
+    if not isinstance(sweeps, list):
+        return []
+    logged = [s for s in sweeps if isinstance(s, dict) and "wall_s" in s]
+    if not logged:
+        return []
+    wall = sum(float(s["wall_s"]) for s in logged)
+    ran = sum(int(s.get("finished", 0)) for s in logged)
+    jobs = sorted({int(s["jobs"]) for s in logged if "jobs" in s})
+    at_once = "/".join(map(str, jobs)) if jobs else "?"
+    lines = [
+        f"Sweep wall-clock time (`sweeps` in experiment.json): {wall:.0f} s ({wall / 3600:.2f} h) "
+        f"in {len(logged)} sweep(s) that finished {ran} run(s), {at_once} at a time.",
+    ]
+    if ran < n_rows:
+        lines[0] += f" The other {n_rows - ran} run(s) were run by sweeps that did not log time."
+    return [*lines, ""]
 
 
 def _results(mazes: list[str], by_maze: dict[str, list[dict]]) -> list[str]:
@@ -284,10 +304,24 @@ def _convergence(
                 neat.setdefault(r["algo"], []).append(s)
         if not neat and not ppo:
             continue
+        n_all = Counter(r["algo"] for r in by_maze[m])
+        n_rec = {a: len(v) for a, v in neat.items()} | ({"ppo": len(ppo)} if ppo else {})
+        partial = [
+            f"{_label(a)} {n_rec[a]} of {n_all[a]}"
+            for a in st.sort_algos(n_rec)
+            if n_rec[a] < n_all[a]
+        ]
         neat = {a: neat[a] for a in st.sort_algos(neat)}
         png = f"convergence-{m}.png"
         convergence_plot(neat, ppo, fig_dir / png, f"maze {_maze_label(m)}", ALGO_LABELS)
-        lines += [f"### Maze {_maze_label(m)}", "", f"![convergence](figures/{png})", ""]
+        lines += [f"### Maze {_maze_label(m)}", ""]
+        if partial:
+            lines += [
+                "Runs with per-generation records in the folder (the others kept only their "
+                f"rows): {', '.join(partial)}.",
+                "",
+            ]
+        lines += [f"![convergence](figures/{png})", ""]
     return lines
 
 

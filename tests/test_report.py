@@ -184,6 +184,26 @@ def test_report_elsewhere_links_back(tmp_path: Path) -> None:
     assert "only NEAT-NC, NEAT ran" in md  # two algorithms: the tests compare only those
 
 
+def test_sweep_time_and_runs_without_records(tmp_path: Path) -> None:
+    root = make_root(tmp_path / "results", algos=("neat-nc", "ppo"), mazes=("smaze",))
+    exp = json.loads((root / "experiment.json").read_text())
+    exp["sweeps"] = [
+        {"wall_s": 3000.0, "finished": 5, "jobs": 2, "interrupted": True},
+        {"wall_s": 600.5, "finished": 1, "jobs": 2, "interrupted": False},
+    ]
+    _write(root / "experiment.json", exp)
+    (root / "runs/neat-nc-smaze-s3/stats.json").unlink()  # a run that kept only its row
+    (root / "runs/ppo-smaze-s0/checkpoint.json").unlink()
+    md = write_report(root).read_text()
+    assert (
+        "Sweep wall-clock time (`sweeps` in experiment.json): 3600 s (1.00 h) in 2 sweep(s) "
+        "that finished 6 run(s), 2 at a time. The other 2 run(s) were run by sweeps that did "
+        "not log time." in md
+    )
+    assert "rows): NEAT-NC 3 of 4, PPO 3 of 4." in md
+    assert "figures/convergence-smaze.png" in _images(md)
+
+
 def test_single_algo_single_maze(tmp_path: Path) -> None:
     root = make_root(tmp_path / "one", algos=("neat-nc",), mazes=("dynamic",), seeds=[0])
     md = write_report(root).read_text()
