@@ -5,13 +5,16 @@ Keeps every row, ``results.csv``, ``experiment.json`` and each run's records (``
 model), so ``neatnc report``, ``neatnc replay`` and ``neatnc render`` work on the copy; drops the
 resume state (NEAT's ``checkpoint.pkl``, PPO's ``checkpoint.zip``) and the sweep lock. Runs
 that have no row yet (unfinished) are left out; files already in the destination are replaced.
+PPO models are about 0.45 MB each: ``--models best`` keeps only those of the best run of each
+algorithm and maze (the ones ``neatnc report --videos`` renders).
 
-    python scripts/export_results.py runs/paper-grid docs/experiment/results
+    python scripts/export_results.py runs/paper-grid docs/experiment/results --models best
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 import sys
 from pathlib import Path
@@ -19,8 +22,11 @@ from pathlib import Path
 DROP = {"checkpoint.pkl", "checkpoint.zip", ".lock"}
 
 
-def export(src: Path, dst: Path) -> tuple[int, int]:
-    """Copy ``src`` into ``dst``; return (rows, bytes) copied."""
+def export(src: Path, dst: Path, models: str = "all") -> tuple[int, int]:
+    """Copy ``src`` into ``dst`` (PPO models: ``all`` or the ``best`` runs'); return (rows,
+    bytes) copied."""
+    from neatnc_mj.report import best_runs
+
     if not (src / "rows").is_dir():
         raise SystemExit(f"export_results: {src} has no rows/: give a `neatnc experiment` folder")
     dst.mkdir(parents=True, exist_ok=True)
@@ -30,6 +36,7 @@ def export(src: Path, dst: Path) -> tuple[int, int]:
             shutil.copy2(src / name, dst / name)
             n_bytes += (src / name).stat().st_size
     rows = sorted((src / "rows").glob("*.json"))
+    best = {r["key"] for r in best_runs([json.loads(p.read_text()) for p in rows])}
     (dst / "rows").mkdir(exist_ok=True)
     for row in rows:
         shutil.copy2(row, dst / "rows" / row.name)
@@ -38,6 +45,9 @@ def export(src: Path, dst: Path) -> tuple[int, int]:
             continue
         (dst / "runs" / row.stem).mkdir(parents=True, exist_ok=True)
         for f in run.iterdir():
+            if f.name == "model.zip" and models == "best" and row.stem not in best:
+                (dst / "runs" / row.stem / f.name).unlink(missing_ok=True)
+                continue
             if f.is_file() and f.name not in DROP:
                 shutil.copy2(f, dst / "runs" / row.stem / f.name)
                 n_bytes += f.stat().st_size
@@ -48,8 +58,9 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("src", type=Path, help="results folder of `neatnc experiment`")
     p.add_argument("dst", type=Path, help="where the copy goes (created or updated)")
+    p.add_argument("--models", choices=("all", "best"), default="all", help="PPO models to keep")
     args = p.parse_args()
-    n, size = export(args.src, args.dst)
+    n, size = export(args.src, args.dst, args.models)
     print(f"exported {n} rows and their runs to {args.dst} ({size / 1e6:.1f} MB)", file=sys.stderr)
 
 
