@@ -232,8 +232,7 @@ class Results:
         the one this folder's earlier runs of an algorithm had."""
         from neatnc_mj.evolve import versions
 
-        path = self.root / "experiment.json"
-        meta = json.loads(path.read_text()) if path.is_file() else {"budget": {}}
+        meta = self._meta()
         for job in jobs:
             want = job.budget.of(job.algo)
             have = meta["budget"].setdefault(job.algo, want)
@@ -244,15 +243,18 @@ class Results:
                     f"continue them, or choose another --out"
                 )
         meta["versions"] = versions()
-        write_json(path, meta)
+        write_json(self.root / "experiment.json", meta)
 
     def log_sweep(self, sweep: dict[str, Any]) -> None:
         """Append one sweep's wall-clock record to ``experiment.json`` (its ``sweeps`` list), so
         the time the whole grid took is kept beside the per-run times."""
-        path = self.root / "experiment.json"
-        meta = json.loads(path.read_text()) if path.is_file() else {"budget": {}}
+        meta = self._meta()
         meta.setdefault("sweeps", []).append(sweep)
-        write_json(path, meta)
+        write_json(self.root / "experiment.json", meta)
+
+    def _meta(self) -> dict[str, Any]:
+        path = self.root / "experiment.json"
+        return json.loads(path.read_text()) if path.is_file() else {"budget": {}}
 
     @contextmanager
     def lock(self) -> Iterator[None]:

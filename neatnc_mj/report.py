@@ -168,13 +168,13 @@ def _sweep_time(sweeps: object, n_rows: int) -> list[str]:
     ran = sum(int(s.get("finished", 0)) for s in logged)
     jobs = sorted({int(s["jobs"]) for s in logged if "jobs" in s})
     at_once = "/".join(map(str, jobs)) if jobs else "?"
-    lines = [
+    line = (
         f"Sweep wall-clock time (`sweeps` in experiment.json): {wall:.0f} s ({wall / 3600:.2f} h) "
-        f"in {len(logged)} sweep(s) that finished {ran} run(s), {at_once} at a time.",
-    ]
+        f"in {len(logged)} sweep(s) that finished {ran} run(s), {at_once} at a time."
+    )
     if ran < n_rows:
-        lines[0] += f" The other {n_rows - ran} run(s) were run by sweeps that did not log time."
-    return [*lines, ""]
+        line += f" The other {n_rows - ran} run(s) were run by sweeps that did not log time."
+    return [line, ""]
 
 
 def _results(mazes: list[str], by_maze: dict[str, list[dict]]) -> list[str]:
