@@ -343,7 +343,8 @@ def run_experiment(
                     {
                         "started": started,
                         "wall_s": round(prog.elapsed_s, 1),
-                        "finished": prog.done,
+                        # rows on disk: exact even if interrupted between a row and its count
+                        "finished": len(res.done() - done),
                         "failed": prog.failed,
                         "jobs": min(n, len(todo)),
                         "backend": backend,
