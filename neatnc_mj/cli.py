@@ -12,6 +12,48 @@ class UserError(Exception):
     """A problem with the user's input: printed as one line, exit status 2."""
 
 
+def _cells_arg(text: str) -> str:
+    from neatnc_mj.border import canonical_cells
+
+    try:
+        return canonical_cells(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def _range_arg(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0:
+        raise argparse.ArgumentTypeError(
+            f"the radar range must be a distance > 0 (m), got {text!r}"
+        )
+    return value
+
+
+def add_sensing_args(s: argparse.ArgumentParser, *, cells: bool = True, radar: bool = True) -> None:
+    """The sensing options shared by the commands that run a robot."""
+    from neatnc_mj.border import DEFAULT_CELLS
+
+    if cells:
+        s.add_argument(
+            "--cells",
+            type=_cells_arg,
+            default=DEFAULT_CELLS,
+            help=f"border-cell model (NEAT-NC's input): spine, geometry, paper or rays, with "
+            f"options as MODEL:key=value (default {DEFAULT_CELLS}; see README)",
+        )
+    if radar:
+        s.add_argument(
+            "--radar-range",
+            type=_range_arg,
+            default=1.0,
+            help="range of the 8 radar rays in m (the baselines' input; default 1.0)",
+        )
+
+
 def _cmd_mazes(args: argparse.Namespace) -> None:
     from neatnc_mj.maze import ALIASES, PAPER_MAZES, paper_maze
 

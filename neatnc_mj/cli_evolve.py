@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from neatnc_mj.cli import UserError
+from neatnc_mj.cli import UserError, add_sensing_args
 
 
 def _summary(result: dict[str, Any], out: Path) -> str:
@@ -36,7 +36,15 @@ def cmd_evolve(args: argparse.Namespace) -> None:
         out = Path(args.resume)
         spec = None
     else:
-        spec = RunSpec(args.maze, args.algo, args.generations, args.pop, args.seed)
+        spec = RunSpec(
+            args.maze,
+            args.algo,
+            args.generations,
+            args.pop,
+            args.seed,
+            cells=args.cells,
+            radar_range=args.radar_range,
+        )
         out = Path(args.out or f"runs/{args.algo}-{Path(str(args.maze)).stem}-s{args.seed}")
     bars: list[tqdm] = []
 
@@ -110,6 +118,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--seed", type=int, default=0, help="seed of the run (default 0)")
     s.add_argument("--out", help="run folder (default: runs/ALGO-MAZE-sSEED)")
     s.add_argument("--config", help="your own neat-python INI instead of the shipped one")
+    add_sensing_args(s)
     s.add_argument(
         "--workers",
         type=int,

@@ -7,7 +7,7 @@ import signal
 import sys
 from pathlib import Path
 
-from neatnc_mj.cli import UserError
+from neatnc_mj.cli import UserError, add_sensing_args
 
 
 def _split(text: str) -> list[str]:
@@ -66,7 +66,7 @@ def cmd_experiment(args: argparse.Namespace) -> None:
         )
         bar.refresh()
 
-    budget = Budget(args.generations, args.pop, args.steps, args.envs)
+    budget = Budget(args.generations, args.pop, args.steps, args.envs, args.cells, args.radar_range)
     # `kill` (SIGTERM) stops a sweep like Ctrl-C: rows so far stay, its time is logged.
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
@@ -146,6 +146,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument(
         "--envs", type=int, default=1, help="PPO robots per rollout (1, the paper's; see train-ppo)"
     )
+    add_sensing_args(s)
     s.add_argument("--jobs", type=int, help="runs at once (default: every core)")
     s.add_argument("--backend", default="local", choices=["local", "ray"], help="local or ray")
     s.add_argument(

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from neatnc_mj.cli import UserError
+from neatnc_mj.cli import UserError, add_sensing_args
 
 
 def cmd_train_ppo(args: argparse.Namespace) -> None:
@@ -18,7 +18,14 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
         out, spec = Path(args.resume), None
     else:
         spec = PPOSpec(
-            args.maze, args.steps, args.seed, args.observation, args.n_steps, envs=args.envs
+            args.maze,
+            args.steps,
+            args.seed,
+            args.observation,
+            args.n_steps,
+            envs=args.envs,
+            cells=args.cells,
+            radar_range=args.radar_range,
         )
         out = Path(args.out or f"runs/ppo-{Path(str(args.maze)).stem}-s{args.seed}")
     bars: list[tqdm] = []
@@ -83,6 +90,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="robots gathering each rollout, stepped together in one simulator (default 1, the "
         "paper's; 8 or 16 train several times faster, same rollout and batch sizes)",
     )
+    add_sensing_args(s)
     s.add_argument("--resume", metavar="RUN", help="continue the PPO run in folder RUN")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_train_ppo)

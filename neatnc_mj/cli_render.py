@@ -51,7 +51,7 @@ def load_run(run: str | Path) -> RunInfo:
         raise UserError(f"{p} is not a run folder (no run.json)")
     try:
         stored = json.loads((p / "run.json").read_text())
-        spec = dict(stored["spec"])
+        spec = {"cells": "rays", "radar_range": 1.0, **stored["spec"]}  # older runs: the fan
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise UserError(f"{p}/run.json cannot be read: {e}") from None
     algo = stored.get("algo", spec.get("algo"))
@@ -90,6 +90,11 @@ def _load_ppo_run(p: Path, spec: dict[str, Any]) -> RunInfo:
     return RunInfo(p, {**spec, "algo": "ppo"}, maze, {"fitness": final["fitness"]})
 
 
+def _sensing(spec: dict[str, Any]) -> dict[str, Any]:
+    """The sensing options a run was made with (``cells``, ``radar_range``)."""
+    return {"cells": spec["cells"], "radar_range": float(spec["radar_range"])}
+
+
 def winner_trace(info: RunInfo) -> Trace:
     """Re-simulate a run's winner with its movers; its trace, checked against its fitness."""
     from neatnc_mj.episode import Trace
@@ -102,7 +107,12 @@ def winner_trace(info: RunInfo) -> Trace:
 
         trace = Trace()
         ep = run_policy(
-            load_model(info.path), info.maze, info.spec["observation"], info.spec["seed"], trace
+            load_model(info.path),
+            info.maze,
+            info.spec["observation"],
+            info.spec["seed"],
+            trace,
+            sensing=_sensing(info.spec),
         )
         got, want = float(ep["fitness"]), float(w["fitness"])
         if not abs(got - want) <= FITNESS_TOL:
@@ -118,6 +128,7 @@ def winner_trace(info: RunInfo) -> Trace:
         [w["genome"]],
         np.asarray(w["phases"], dtype=np.float64),
         record=[0],
+        sensing=_sensing(info.spec),
     )
     got, want = float(res.fitness[0]), float(w["fitness"])
     if not abs(got - want) <= FITNESS_TOL:
@@ -158,7 +169,13 @@ def population_traces(info: RunInfo) -> list[Trace]:
         return []
     n = len(genomes)
     res = evaluate_genomes(
-        info.maze, algo, str(info.path / "config.ini"), genomes, phases, record=range(n)
+        info.maze,
+        algo,
+        str(info.path / "config.ini"),
+        genomes,
+        phases,
+        record=range(n),
+        sensing=_sensing(info.spec),
     )
     for i, g in enumerate(genomes):
         stored = getattr(g, "fitness", None)

@@ -9,7 +9,9 @@ from typing import Any, Protocol
 import numpy as np
 
 from neatnc_mj import fitness as fit
+from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.maze import Maze
+from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Simulator, State
 
 OBSERVATIONS = ("cells", "radar")
@@ -139,7 +141,11 @@ def evaluate(
     *,
     max_steps: int = fit.EPISODE_STEPS,
     record: Sequence[int] = (),
+    cells: str = DEFAULT_CELLS,
+    radar_range: float = RADAR_RANGE,
 ) -> EpisodeResult:
-    """One episode of ``policies`` in a fresh simulator of ``maze``."""
-    with Simulator(maze, len(policies), observe=(observation,)) as sim:
+    """One episode of ``policies`` in a fresh simulator of ``maze`` (sensing models as
+    ``Simulator``'s ``cells`` and ``radar_range``)."""
+    sensing = {"cells": cells, "radar_range": radar_range}
+    with Simulator(maze, len(policies), observe=(observation,), **sensing) as sim:
         return run_episode(sim, policies, observation, phases, max_steps=max_steps, record=record)

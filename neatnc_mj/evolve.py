@@ -18,7 +18,7 @@ import platform
 import random
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -28,9 +28,11 @@ import neat
 import numpy as np
 
 from neatnc_mj import __version__
+from neatnc_mj.border import DEFAULT_CELLS, canonical_cells
 from neatnc_mj.episode import EpisodeResult, evaluate
 from neatnc_mj.io import new_run_folder, write_atomic, write_json, write_pickle
 from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
+from neatnc_mj.robot import RADAR_RANGE
 
 
 class EvolveError(ValueError):
@@ -123,11 +125,13 @@ def evaluate_genomes(
     genomes: Sequence[Any],
     phases: np.ndarray,
     record: Sequence[int] = (),
+    sensing: dict[str, Any] | None = None,
 ) -> EpisodeResult:
-    """One episode of ``genomes`` in ``maze`` (runs in a worker process or in-process)."""
+    """One episode of ``genomes`` in ``maze`` (runs in a worker process or in-process);
+    ``sensing``: ``cells`` and ``radar_range`` (``RunSpec.sensing``)."""
     cfg = _worker_config(algo, config_path)
     nets = [make_net(g, cfg) for g in genomes]
-    return evaluate(maze, nets, ALGOS[algo].observation, phases, record=record)
+    return evaluate(maze, nets, ALGOS[algo].observation, phases, record=record, **(sensing or {}))
 
 
 def _eval_task(args: tuple) -> EpisodeResult:
@@ -151,16 +155,32 @@ def merge(parts: Sequence[EpisodeResult]) -> EpisodeResult:
 class Evaluator:
     """Evaluates a population in physics, split over ``workers`` processes."""
 
-    def __init__(self, maze: Maze, algo: str, config_path: str, workers: int = 1) -> None:
+    def __init__(
+        self,
+        maze: Maze,
+        algo: str,
+        config_path: str,
+        workers: int = 1,
+        sensing: dict[str, Any] | None = None,
+    ) -> None:
         if workers < 1:
             raise EvolveError(f"--workers must be at least 1, got {workers}")
         self.maze, self.algo, self.config_path, self.workers = maze, algo, config_path, workers
+        self.sensing = sensing or {}
         self._pool = mp.get_context("spawn").Pool(workers) if workers > 1 else None
 
     def __call__(self, genomes: Sequence[Any], phases: np.ndarray) -> EpisodeResult:
         chunks = [list(c) for c in np.array_split(np.arange(len(genomes)), self.workers) if len(c)]
         tasks = [
-            (self.maze, self.algo, self.config_path, [genomes[i] for i in c], phases)
+            (
+                self.maze,
+                self.algo,
+                self.config_path,
+                [genomes[i] for i in c],
+                phases,
+                (),
+                self.sensing,
+            )
             for c in chunks
         ]
         if self._pool is None:
@@ -186,6 +206,20 @@ class RunSpec:
     generations: int = 10
     pop: int = 50
     seed: int = 0
+    cells: str = DEFAULT_CELLS
+    """The border-cell model (``neatnc_mj.border``); NEAT-NC's input."""
+    radar_range: float = RADAR_RANGE
+    """Range (m) of the radar, vanilla NEAT's input."""
+
+    @property
+    def sensing(self) -> dict[str, Any]:
+        """The simulator's sensing options of this run."""
+        return {"cells": self.cells, "radar_range": self.radar_range}
+
+
+def spec_from_json(stored: dict[str, Any]) -> RunSpec:
+    """The ``RunSpec`` of a ``run.json`` (runs from before ``cells`` existed used ``rays``)."""
+    return RunSpec(**{"cells": "rays", **stored["spec"]})
 
 
 def versions() -> dict[str, str]:
@@ -234,7 +268,7 @@ def evolve(
         import json
 
         stored = json.loads(files["run.json"].read_text())
-        spec = RunSpec(**stored["spec"])
+        spec = spec_from_json(stored)
         maze = maze_from_dict(json.loads(files["maze.json"].read_text()), str(files["maze.json"]))
         if files["result.json"].is_file():
             return json.loads(files["result.json"].read_text())
@@ -243,6 +277,12 @@ def evolve(
         assert spec is not None
         if spec.generations < 1:
             raise EvolveError(f"--generations must be at least 1, got {spec.generations}")
+        try:
+            spec = replace(spec, cells=canonical_cells(spec.cells))
+        except ValueError as e:
+            raise EvolveError(f"--cells: {e}") from None
+        if not spec.radar_range > 0:
+            raise EvolveError(f"--radar-range must be > 0 (m), got {spec.radar_range}")
         maze = resolve_maze(spec.maze)
         cfg = load_config(spec.algo, config, spec.pop)  # check before touching the disk
         problem = new_run_folder(out)
@@ -305,7 +345,7 @@ def _loop(
     random.setstate(ckpt["random"])
     world = np.random.default_rng()
     world.bit_generator.state = ckpt["world"]
-    evaluator = Evaluator(maze, spec.algo, str(files["config.ini"]), workers)
+    evaluator = Evaluator(maze, spec.algo, str(files["config.ini"]), workers, spec.sensing)
     if on_generation is not None:
         on_generation(Progress(ckpt["generation"], spec.generations, ckpt.get("last")))
     try:
@@ -387,14 +427,21 @@ def _finish(
         ),
     )
     last = ckpt["last"]["best"]
+    keys = ("fitness", "path_length", "success", "collided", "steps")
     result = {
         "algo": spec.algo,
         "maze": spec.maze,
         "seed": spec.seed,
         "pop": cfg.pop_size,
+        "cells": spec.cells,
+        "radar_range": spec.radar_range,
+        # the winner: the best genome ever, in its own episode (the movers it was scored with)
         "best_fitness": best["fitness"],
-        "path_length": last["path_length"],
-        "success": last["success"],
+        "path_length": best["path_length"],
+        "success": best["success"],
+        "winner": {**{k: best[k] for k in keys}, "generation": best["generation"]},
+        # the paper's convention: the best agent of the final generation
+        "final_best": {k: last[k] for k in keys},
         "final_best_fitness": last["fitness"],
         "wall_time_s": ckpt["wall_time_s"],
         "generations": ckpt["generation"],
@@ -414,10 +461,15 @@ def replay(run: str | Path) -> dict[str, Any]:
     files = _run_files(out)
     if not (out / "winner.pkl").is_file() or not files["run.json"].is_file():
         raise EvolveError(f"{out} is not a finished run (no winner.pkl / run.json)")
-    spec = RunSpec(**json.loads(files["run.json"].read_text())["spec"])
+    spec = spec_from_json(json.loads(files["run.json"].read_text()))
     maze = maze_from_dict(json.loads(files["maze.json"].read_text()), str(files["maze.json"]))
     winner = pickle.loads((out / "winner.pkl").read_bytes())
     res = evaluate_genomes(
-        maze, spec.algo, str(files["config.ini"]), [winner["genome"]], np.array(winner["phases"])
+        maze,
+        spec.algo,
+        str(files["config.ini"]),
+        [winner["genome"]],
+        np.array(winner["phases"]),
+        sensing=spec.sensing,
     )
     return {"generation": winner["generation"], **res.summary(0)}

@@ -28,8 +28,10 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
+from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.io import write_atomic, write_json
 from neatnc_mj.maze import resolve_maze
+from neatnc_mj.robot import RADAR_RANGE
 
 ALGO_NAMES = ("neat-nc", "neat", "ppo")
 BACKENDS = ("local", "ray")
@@ -41,6 +43,9 @@ CSV_FIELDS = (
     "fitness",
     "path_length",
     "success",
+    "final_best_fitness",
+    "final_best_path_length",
+    "final_best_success",
     "wall_time_s",
     "generations",
     "agent_steps",
@@ -60,12 +65,22 @@ class Budget:
     steps: int = 500_000
     envs: int = 1
     """PPO robots per rollout (see ``PPOSpec.envs``)."""
+    cells: str = DEFAULT_CELLS
+    """NEAT-NC's border-cell model (``neatnc_mj.border``)."""
+    radar_range: float = RADAR_RANGE
+    """The radar's range (m), the input of NEAT and PPO."""
 
-    def of(self, algo: str) -> dict[str, int]:
-        """The part of the budget that ``algo`` uses."""
+    def of(self, algo: str) -> dict[str, Any]:
+        """The part of the budget that ``algo`` uses (its sensing model included)."""
         if algo == "ppo":
-            return {"steps": self.steps, "envs": self.envs}
-        return {"generations": self.generations, "pop": self.pop}
+            return {"steps": self.steps, "envs": self.envs, "radar_range": self.radar_range}
+        if algo == "neat":
+            return {
+                "generations": self.generations,
+                "pop": self.pop,
+                "radar_range": self.radar_range,
+            }
+        return {"generations": self.generations, "pop": self.pop, "cells": self.cells}
 
 
 @dataclass(frozen=True)
@@ -147,7 +162,8 @@ def run_job(job: Job, root: str) -> dict[str, Any]:
             result = train_ppo(None, folder, resume=True)
         else:
             shutil.rmtree(folder, ignore_errors=True)  # a start killed before run.json
-            spec = PPOSpec(job.maze, job.budget.steps, job.seed, envs=job.budget.envs)
+            b = job.budget
+            spec = PPOSpec(job.maze, b.steps, job.seed, envs=b.envs, radar_range=b.radar_range)
             result = train_ppo(spec, folder)
     else:
         from neatnc_mj.evolve import RunSpec, evolve
@@ -157,7 +173,10 @@ def run_job(job: Job, root: str) -> dict[str, Any]:
             result = evolve(None, folder, workers=1, resume=True)
         else:
             shutil.rmtree(folder, ignore_errors=True)  # a start killed before its checkpoint
-            spec = RunSpec(job.maze, job.algo, job.budget.generations, job.budget.pop, job.seed)
+            b = job.budget
+            spec = RunSpec(
+                job.maze, job.algo, b.generations, b.pop, job.seed, b.cells, b.radar_range
+            )
             result = evolve(spec, folder, workers=1)
     return make_row(job, result)
 
@@ -172,7 +191,12 @@ def _check_stored(folder: Path, job: Job) -> None:
 
 
 def make_row(job: Job, result: dict[str, Any]) -> dict[str, Any]:
-    """The row of a finished job: the figures of the paper's table, in paper units."""
+    """The row of a finished job: the figures of the paper's table, in paper units.
+
+    ``fitness``, ``path_length`` and ``success`` are the winner's (the best genome ever, in its
+    own episode); ``final_best_*`` are the paper's convention (the final generation's best
+    agent), where the run recorded it."""
+    final = result.get("final_best") or {}
     return {
         "key": job.key,
         "algo": job.algo,
@@ -181,6 +205,9 @@ def make_row(job: Job, result: dict[str, Any]) -> dict[str, Any]:
         "fitness": float(result["best_fitness"]),
         "path_length": float(result["path_length"]),
         "success": bool(result["success"]),
+        "final_best_fitness": final.get("fitness"),
+        "final_best_path_length": final.get("path_length"),
+        "final_best_success": final.get("success"),
         "wall_time_s": float(result["wall_time_s"]),
         "generations": result.get("generations"),
         "agent_steps": int(result["agent_steps"]),
@@ -237,7 +264,7 @@ class Results:
             want = job.budget.of(job.algo)
             have = meta["budget"].setdefault(job.algo, want)
             if have != want:
-                opts = " ".join(f"--{k} {v}" for k, v in have.items())
+                opts = " ".join(f"--{k.replace('_', '-')} {v}" for k, v in have.items())
                 raise ExperimentError(
                     f"{self.root} holds {job.algo} runs with budget {have}: pass {opts} to "
                     f"continue them, or choose another --out"

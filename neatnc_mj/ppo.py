@@ -12,15 +12,17 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from neatnc_mj.border import DEFAULT_CELLS, canonical_cells
 from neatnc_mj.episode import Trace
 from neatnc_mj.io import atomic_path, new_run_folder, write_json
 from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
+from neatnc_mj.robot import RADAR_RANGE
 
 PAPER = {
     "gamma": 1.0,
@@ -54,6 +56,15 @@ class PPOSpec:
     envs: int = 1
     """Robots gathering each rollout (``n_steps / envs`` steps each), stepped together in one
     simulator (``MazeVecEnv``); 1 is the paper's single env."""
+    cells: str = DEFAULT_CELLS
+    """The border-cell model, where the observation is ``cells``."""
+    radar_range: float = RADAR_RANGE
+    """The radar's range (m), where the observation is ``radar``."""
+
+    @property
+    def sensing(self) -> dict[str, Any]:
+        """The simulator's sensing options of this run."""
+        return {"cells": self.cells, "radar_range": self.radar_range}
 
 
 def _sb3() -> Any:
@@ -67,13 +78,19 @@ def _sb3() -> Any:
     return stable_baselines3
 
 
-def make_env(maze: Maze, observation: str, seed: int, sense: tuple[str, ...] | None = None) -> Any:
+def make_env(
+    maze: Maze,
+    observation: str,
+    seed: int,
+    sense: tuple[str, ...] | None = None,
+    sensing: dict[str, Any] | None = None,
+) -> Any:
     """The training env: the maze env under a 1,000-step ``TimeLimit``, with episode stats."""
     from gymnasium.wrappers import RecordEpisodeStatistics, TimeLimit
 
     from neatnc_mj.envs import MAX_EPISODE_STEPS, MazeEnv
 
-    inner = MazeEnv(maze, observation, sense=sense)
+    inner = MazeEnv(maze, observation, sense=sense, **(sensing or {}))
     env = RecordEpisodeStatistics(TimeLimit(inner, MAX_EPISODE_STEPS))
     env.reset(seed=seed)
     env.action_space.seed(seed)
@@ -81,12 +98,18 @@ def make_env(maze: Maze, observation: str, seed: int, sense: tuple[str, ...] | N
 
 
 def run_policy(
-    model: Any, maze: Maze, observation: str, seed: int, trace: Trace | None = None
+    model: Any,
+    maze: Maze,
+    observation: str,
+    seed: int,
+    trace: Trace | None = None,
+    sensing: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """One episode of the deterministic policy; its return is the fitness (paper units).
 
     With a ``trace``, every step is recorded into it (cells included), for rendering."""
-    env = make_env(maze, observation, seed, ("cells", "radar") if trace is not None else None)
+    sense = ("cells", "radar") if trace is not None else None
+    env = make_env(maze, observation, seed, sense, sensing)
     obs, info = env.reset(seed=seed)
     total, steps, done = 0.0, 0, False
     terms = {k: 0.0 for k in info["terms"]}
@@ -138,7 +161,7 @@ def train_ppo(
         stored = json.loads((out / "run.json").read_text())
         if stored.get("algo") != "ppo":
             raise PPOError(f"{out} holds a {stored.get('algo', 'non-PPO')} run, not a PPO run")
-        spec = PPOSpec(**stored["spec"])
+        spec = PPOSpec(**{"cells": "rays", **stored["spec"]})
         if (out / "result.json").is_file():
             return json.loads((out / "result.json").read_text())
         maze = maze_from_dict(json.loads((out / "maze.json").read_text()), str(out / "maze.json"))
@@ -158,6 +181,12 @@ def train_ppo(
             )
         if spec.observation not in ("radar", "cells"):
             raise PPOError(f"--observation must be radar or cells, got {spec.observation!r}")
+        try:
+            spec = replace(spec, cells=canonical_cells(spec.cells))
+        except ValueError as e:
+            raise PPOError(f"--cells: {e}") from None
+        if not spec.radar_range > 0:
+            raise PPOError(f"--radar-range must be > 0 (m), got {spec.radar_range}")
         maze = resolve_maze(spec.maze)
         problem = new_run_folder(out)
         if problem:
@@ -169,11 +198,11 @@ def train_ppo(
 
     torch.set_num_threads(1)  # acting on a few observations: threads cost more than they give
     if spec.envs == 1:
-        env = make_env(maze, spec.observation, spec.seed)
+        env = make_env(maze, spec.observation, spec.seed, sensing=spec.sensing)
     else:
         from neatnc_mj.envs.vec_env import MazeVecEnv
 
-        env = MazeVecEnv(maze, spec.envs, spec.observation)
+        env = MazeVecEnv(maze, spec.envs, spec.observation, **spec.sensing)
     ckpt, meta_path = out / "checkpoint.zip", out / "checkpoint.json"
     if ckpt.is_file():
         model = sb3.PPO.load(ckpt, env=env, device="cpu")
@@ -237,7 +266,7 @@ def train_ppo(
     _save_atomic(model, ckpt)
     write_json(meta_path, meta)
     env.close()
-    final = run_policy(model, maze, spec.observation, spec.seed)
+    final = run_policy(model, maze, spec.observation, spec.seed, sensing=spec.sensing)
     write_json(out / "final_episode.json", final)
     result = {
         "algo": "ppo",
@@ -246,6 +275,11 @@ def train_ppo(
         "best_fitness": final["fitness"],
         "path_length": final["path_length"],
         "success": final["success"],
+        # one policy: the winner and the paper's "final best" are the same episode
+        "winner": {k: final[k] for k in ("fitness", "path_length", "success", "collided", "steps")},
+        "final_best": {
+            k: final[k] for k in ("fitness", "path_length", "success", "collided", "steps")
+        },
         "wall_time_s": meta["wall_time_s"],
         "generations": None,
         "agent_steps": int(model.num_timesteps),

@@ -9,9 +9,15 @@ import numpy as np
 RADIUS = 0.10
 """Body radius (m), the paper's 10 px."""
 WHEEL_RADIUS = 0.033
-"""Wheel radius r (m), TurtleBot3-like."""
-WHEEL_BASE = 0.16
-"""Distance b between the wheel contact points (m)."""
+"""Wheel radius (m), TurtleBot3-like (``robot.xml``)."""
+ROLLING_RADIUS = 0.03285
+"""Effective rolling radius r (m) of a wheel resting on the floor: the sphere sinks 0.30 mm into
+MuJoCo's soft floor and the contact point lies half way into it, so a wheel turning at w drives
+at w x 0.03285 m (measured on the settled robot: ``tests/test_world.py``). The wheel-speed mapping
+uses it, so a command of v drives at v."""
+WHEEL_BASE = 0.13
+"""Distance b between the wheel contact points (m): the wheels at y = +-0.065 m (``robot.xml``),
+inside the 0.10 m body radius."""
 V_MAX = 0.30
 """Top linear speed (m/s): the paper's 3 px per 0.1 s step."""
 OMEGA_MAX = 1.2
@@ -54,4 +60,4 @@ def commands(actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def wheel_speeds(v: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(v, omega) -> left and right wheel angular speeds (rad/s)."""
     half = omega * (WHEEL_BASE / 2.0)
-    return (v - half) / WHEEL_RADIUS, (v + half) / WHEEL_RADIUS
+    return (v - half) / ROLLING_RADIUS, (v + half) / ROLLING_RADIUS

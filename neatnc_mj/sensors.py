@@ -1,4 +1,4 @@
-"""What the robot measures in MuJoCo: a ray fan for the border cells, rangefinders for radar.
+"""What the robot measures in MuJoCo with rays: a fan (the ``rays`` border cells) and the radar.
 
 Both are cast from the robot's centre at ``SENSOR_HEIGHT`` (above the wheels, below the top of
 the walls) in the plane of the walls, and see only geom group 1 (walls and movers).
@@ -83,14 +83,23 @@ class RayFan:
         return self.points(poses, vec, dist)[0]
 
 
-def radar_adr(model: mujoco.MjModel) -> np.ndarray:
-    """Sensordata addresses of the robot's 8 rangefinders, ray k at heading + k x 45 deg."""
-    return np.array(
-        [model.sensor_adr[model.sensor(f"{ROBOT_PREFIX}ray{k}").id] for k in range(N_RADAR)]
-    )
+class Radar:
+    """The baselines' 8 range readings, cast once per control step from the robot's radar sites
+    (its centre at ``SENSOR_HEIGHT``, ray k along heading + k x 45 deg): distance / ``radius``
+    in [0, 1], 1.0 where nothing is within ``radius``. The same readings as MuJoCo rangefinders
+    on those sites (``tests/test_sensors.py``) without computing them at every substep."""
 
+    def __init__(self, model: mujoco.MjModel, radius: float = RADAR_RANGE) -> None:
+        self.fan = RayFan(model, N_RADAR, radius)
+        self.radius = radius
 
-def radar_from_sensordata(values: np.ndarray) -> np.ndarray:
-    """Rangefinder readings (m, -1 for no hit) -> distance / range in [0, 1], 1 for nothing."""
-    v = np.asarray(values, dtype=np.float64) / RADAR_RANGE
-    return np.where((v < 0) | (v > 1.0), 1.0, v)
+    def prepare(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.fan.prepare(poses)
+
+    def cast_one(self, data: mujoco.MjData, pnt: np.ndarray, vec: np.ndarray, dist: np.ndarray):
+        self.fan.cast_one(data, pnt, vec, dist)
+
+    def readings(self, dist: np.ndarray) -> np.ndarray:
+        """Cast distances (n, 8), -1 for no hit -> readings in [0, 1]."""
+        v = dist / self.radius
+        return np.where((v < 0) | (v > 1.0), 1.0, v)

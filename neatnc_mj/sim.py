@@ -19,9 +19,10 @@ import numpy as np
 from mujoco import rollout
 
 from neatnc_mj import cells as cells_mod
+from neatnc_mj.border import DEFAULT_CELLS, BorderModel, parse_cells
 from neatnc_mj.maze import Maze
-from neatnc_mj.robot import RADIUS, commands, wheel_speeds
-from neatnc_mj.sensors import N_RAYS, RayFan, radar_adr, radar_from_sensordata
+from neatnc_mj.robot import RADAR_RANGE, RADIUS, commands, wheel_speeds
+from neatnc_mj.sensors import Radar
 from neatnc_mj.world import CONTROL_DT, MOVER_HEIGHT, ROBOT_PREFIX, TIMESTEP, build_model
 
 
@@ -64,6 +65,27 @@ TOUCH_SLACK = 0.005
 _CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS
 
 
+SETTLE_S = 1.0
+"""Simulated time (s) the robot is left to settle on the floor before its reset state is taken."""
+
+
+def settled_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """The full physics state of ``model``'s robot at rest on the floor at its start pose, time 0.
+
+    The model's reset state has the wheels just touching the floor; MuJoCo's soft contacts sink
+    them 0.3 mm under the robot's weight, and a robot started from there would slip as it sinks.
+    The movers are moved out of the way while the robot settles."""
+    mujoco.mj_resetData(model, data)
+    data.mocap_pos[:, 2] = -10.0
+    mujoco.mj_step(model, data, nstep=round(SETTLE_S / model.opt.timestep))
+    data.qvel[:] = 0.0
+    data.time = 0.0
+    state = np.zeros(mujoco.mj_stateSize(model, _STATE))
+    mujoco.mj_getState(model, data, state, _STATE)
+    mujoco.mj_resetData(model, data)
+    return state
+
+
 def headings(quats: np.ndarray) -> np.ndarray:
     """Yaw (rad) of unit quaternions (..., 4) in (w, x, y, z) order."""
     w, x, y, z = np.moveaxis(quats, -1, 0)
@@ -79,8 +101,9 @@ class Simulator:
         n_agents: int = 1,
         seed: int | np.random.Generator | None = None,
         *,
-        n_rays: int = N_RAYS,
+        cells: str | BorderModel = DEFAULT_CELLS,
         sensor_radius: float = 1.0,
+        radar_range: float = RADAR_RANGE,
         timestep: float = TIMESTEP,
         threads: int = 1,
         observe: tuple[str, ...] = ("cells", "radar"),
@@ -103,19 +126,23 @@ class Simulator:
         self.substeps = round(k)
         self.sensor_radius = sensor_radius
         self.rng = np.random.default_rng(seed)
+        if not radar_range > 0:
+            raise ValueError(f"radar_range must be > 0 (m), got {radar_range}")
         self.model = m = build_model(maze, timestep=timestep)
-        self.fan = RayFan(m, n_rays, sensor_radius)
-        self._radar_adr = radar_adr(m)
-        if not np.array_equal(self._radar_adr, self._radar_adr[0] + np.arange(8)):
-            raise RuntimeError("the robot's 8 rangefinders must be consecutive in sensordata")
+        self.border = parse_cells(cells) if isinstance(cells, str) else cells
+        self.cells = self.border.spec()
+        """The canonical name of the border-cell model (``neatnc_mj.border``)."""
+        self.border.bind(m, sensor_radius)
+        self.radar = Radar(m, radar_range)
+        if m.nsensor != 1:
+            raise RuntimeError("the robot must have one sensor, the chassis contact sensor")
         self._hit_adr = int(m.sensor_adr[m.sensor(ROBOT_PREFIX + "hit").id])
         self._scratch = mujoco.MjData(m)
         self._threads = [mujoco.MjData(m) for _ in range(threads)]
         self._rollout = rollout.Rollout(nthread=threads if threads > 1 else 0)
         self._nstate = mujoco.mj_stateSize(m, _STATE)
-        self._state0 = np.zeros(self._nstate)
-        """The state every episode starts from (the model's reset state)."""
-        mujoco.mj_getState(m, self._scratch, self._state0, _STATE)
+        self._state0 = settled_state(m, self._scratch)
+        """The state every episode starts from: the robot at rest on the floor."""
         self._qpos = 1  # state layout: time, qpos, qvel, ...
         self._qvel = 1 + m.nq
         self._mv = np.array(
@@ -136,7 +163,9 @@ class Simulator:
         self._arrived = np.zeros(n, dtype=bool)
         self._cells = np.zeros((n, cells_mod.N_CELLS))
         self._radar = np.ones((n, 8))
-        self._points = np.full((n, n_rays, 2), np.nan)
+        fan = getattr(self.border, "fan", None)
+        self._points = np.full((n, fan.n_rays if fan else 0, 2), np.nan)
+        """(n, K, 2) the ray fan's hit points (the ``rays`` model), NaN for no hit."""
         k, nm = self.substeps, len(maze.movers)
         self._frac = np.arange(1, k + 1) / k
         self._mocap_buf = np.full((k, nm, 3), MOVER_HEIGHT / 2)
@@ -308,54 +337,60 @@ class Simulator:
         return near
 
     def _sense(self, idx: np.ndarray, known_hit: np.ndarray) -> None:
-        """Pose, speed, final-state contact check, radar, ray fan and cells for agents ``idx``."""
+        """Pose, speed, final-state contact check, radar and cells for agents ``idx``."""
         st = self._state[idx]
         q, qv = self._qpos, self._qvel
         poses = np.stack([st[:, q], st[:, q + 1], headings(st[:, q + 3 : q + 7])], -1)
         self._pose[idx] = poses
         self._speed[idx] = np.hypot(st[:, qv], st[:, qv + 1])
-        m, d, a0, hit = self.model, self._scratch, self._radar_adr[0], self._hit_adr
+        m, d, hit = self.model, self._scratch, self._hit_adr
         own = self._own is not None
         movers = self.mover_positions(self._own[idx] if own else None)
         if len(self._mv):
             d.mocap_pos[:, 2] = MOVER_HEIGHT / 2
-            if not own:
-                d.mocap_pos[:, :2] = movers
-        if not own:
-            # the fan sees walls and movers only: place them once for every agent of this step
+        for j in np.flatnonzero(~known_hit & self._may_touch(poses[:, :2], movers)):
+            # a touch that began in the step's last substep shows only in the final state
+            if len(self._mv):
+                d.mocap_pos[:, :2] = movers[j] if own else movers
+            mujoco.mj_setState(m, d, st[j], _STATE)
             mujoco.mj_kinematics(m, d)
-        raw = np.empty((len(idx), 8))
-        cells, radar = self._want_cells, self._want_radar
-        if cells:
-            vec, pnt, dist = self.fan.prepare(poses)
-        check_touch = ~known_hit & self._may_touch(poses[:, :2], movers)
-        for j, i in enumerate(idx):
-            check = check_touch[j]
-            if own:
-                if len(self._mv):
-                    d.mocap_pos[:, :2] = movers[j]
-                if not (check or radar):
-                    mujoco.mj_kinematics(m, d)  # this agent's movers, for its fan
-            if check or radar:
-                mujoco.mj_setState(m, d, st[j], _STATE)
+            mujoco.mj_collision(m, d)
+            mujoco.mj_sensorPos(m, d)  # the contact sensor
+            if d.sensordata[hit] > 0:
+                self._collided[idx[j]] = True
+        fan = getattr(self.border, "fan", None) if self._want_cells else None
+        casts = [c for c in (self.radar if self._want_radar else None, fan) if c is not None]
+        if casts:
+            # the rays see walls and movers only, never the robot: only the movers need placing
+            rays = [(c, *c.prepare(poses)) for c in casts]
+            if len(self._mv) and not own:
+                d.mocap_pos[:, :2] = movers
+            if not own:
                 mujoco.mj_kinematics(m, d)
-                if check:
-                    # a touch that began in the step's last substep shows only in the final state
-                    mujoco.mj_collision(m, d)
-                mujoco.mj_sensorPos(m, d)  # the contact sensor and the rangefinders
-                if check and d.sensordata[hit] > 0:
-                    self._collided[i] = True
-                raw[j] = d.sensordata[a0 : a0 + 8]
-            if cells:
-                # the fan sees only walls and movers, never this robot: no per-agent state needed
-                self.fan.cast_one(d, pnt[j], vec[j], dist[j])
-        if radar:
-            self._radar[idx] = radar_from_sensordata(raw)
-        if cells:
-            self._points[idx] = self.fan.points(poses, vec, dist)
-            self._cells[idx] = cells_mod.encode_batch(
-                poses, self._speed[idx], self._goal, self._points[idx], radius=self.sensor_radius
+            for j in range(len(idx)):
+                if own:
+                    if len(self._mv):
+                        d.mocap_pos[:, :2] = movers[j]
+                    mujoco.mj_kinematics(m, d)
+                for c, vec, pnt, dist in rays:
+                    c.cast_one(d, pnt[j], vec[j], dist[j])
+            if self._want_radar:
+                self._radar[idx] = self.radar.readings(rays[0][3])
+        if self._want_cells:
+            out = cells_mod.encode_batch(
+                poses,
+                self._speed[idx],
+                self._goal,
+                np.zeros((len(idx), 0, 2)),
+                radius=self.sensor_radius,
             )
+            if fan is not None:
+                _, vec, _, dist = rays[-1]
+                self._points[idx] = fan.points(poses, vec, dist)
+                out[:, cells_mod.BORDER] = self.border.border_from_points(poses, self._points[idx])
+            else:
+                out[:, cells_mod.BORDER] = self.border.border(poses, movers)
+            self._cells[idx] = out
 
     def state(self) -> State:
         """A copy of the current state of every agent."""

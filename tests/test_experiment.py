@@ -53,8 +53,8 @@ def test_plan_is_seed_major_and_keyed() -> None:
         "neat-nc-zigzag-s6",
         "ppo-zigzag-s6",
     ]
-    assert jobs[0].budget.of("neat-nc") == {"generations": 2, "pop": 6}
-    assert jobs[1].budget.of("ppo") == {"steps": 64, "envs": 1}
+    assert jobs[0].budget.of("neat-nc") == {"generations": 2, "pop": 6, "cells": "spine"}
+    assert jobs[1].budget.of("ppo") == {"steps": 64, "envs": 1, "radar_range": 1.0}
 
 
 def test_rows_match_the_runs_and_a_second_sweep_skips_them(tmp_path: Path) -> None:

@@ -1,4 +1,4 @@
-"""What the robot senses in MuJoCo: border cells from the ray fan, radar from the rangefinders.
+"""What the robot senses in MuJoCo with rays: the ``rays`` border-cell model and the radar.
 
 Checked against geometry worked out by hand, against a dense fan, and against an independent
 ray caster (trimesh on a triangle mesh of the same walls and movers).
@@ -44,9 +44,14 @@ def arena(walls=(), movers=(), start=(3.0, 2.0, 0.0)) -> Maze:
     )
 
 
+def _rays_sim(maze: Maze, n: int, seed: int = 0, n_rays: int = N_RAYS) -> Simulator:
+    """A simulator whose border cells come from the ray fan (the ``rays`` model)."""
+    return Simulator(maze, n, seed=seed, cells=f"rays:n={n_rays}")
+
+
 @cache
 def _sim(maze_name: str, n_rays: int = N_RAYS) -> Simulator:
-    sim = Simulator(paper_maze(maze_name), 1, seed=0, n_rays=n_rays)
+    sim = _rays_sim(paper_maze(maze_name), 1, seed=0, n_rays=n_rays)
     sim.reset()
     return sim
 
@@ -183,7 +188,7 @@ def _radar_facing(d: float) -> list[float]:
 
 @pytest.mark.parametrize("d", [0.3, 0.5, 0.8])
 def test_radar_facing_a_wall(d: float) -> None:
-    sim = Simulator(arena(walls=[_FACING_X, _FACING_Y]), 1, seed=0)
+    sim = _rays_sim(arena(walls=[_FACING_X, _FACING_Y]), 1, seed=0)
     sim.reset()
     # heading 0, face x = 4.0 at d m ahead (the other wall is >= 1.2 m away)
     s = sim.place(0, 4.0 - d, 1.8, 0.0)
@@ -201,7 +206,7 @@ def test_radar_facing_a_wall(d: float) -> None:
 
 
 def test_radar_nothing_within_range() -> None:
-    sim = Simulator(arena(), 1, seed=0)
+    sim = _rays_sim(arena(), 1, seed=0)
     sim.reset()
     for heading in (0.0, 0.3, math.pi / 2, -2.0):
         s = sim.place(0, 3.0, 2.0, heading)  # nearest face 1.9 m away
@@ -210,7 +215,7 @@ def test_radar_nothing_within_range() -> None:
 
 
 def test_radar_in_a_corner_all_eight_directions() -> None:
-    sim = Simulator(arena(), 1, seed=0)
+    sim = _rays_sim(arena(), 1, seed=0)
     sim.reset()
     # (0.4, 0.5): left face x = 0.1 is 0.3 m away, bottom face y = 0.1 is 0.4 m away.
     # World directions 0, 45, ..., 315 deg: +x, +x+y, +y: nothing within 1 m; 135 deg: meets
@@ -242,7 +247,7 @@ def test_a_mover_entering_range_lights_the_right_cell() -> None:
     # a mover gliding along x at y = 2.6 past a robot standing at (3, 2):
     # centre = (3 + 1.5 sin(phase), 2.6)
     mv = Mover(cx=3.0, cy=2.6, radius=0.15, range_x=1.5, range_y=0.0, speed=0.05)
-    sim = Simulator(arena(movers=[mv]), 1, seed=0)
+    sim = _rays_sim(arena(movers=[mv]), 1, seed=0)
     sim.reset()
     a = math.asin(0.4)  # phase putting the mover 0.6 m along x
     cases = [
@@ -353,7 +358,7 @@ def _compare_trimesh(name: str, n: int, seed: int, sections: int):
     maze = paper_maze(name)
     sim = _sim(name)
     poses, phases = free_poses(maze, n, seed)
-    k = sim.fan.n_rays
+    k = sim.border.fan.n_rays
     mj_grid = np.zeros((n, 9))
     mj_t = np.zeros((n, k))
     movers = np.zeros((n, len(maze.movers), 2))

@@ -7,7 +7,18 @@ import numpy as np
 import pytest
 
 from neatnc_mj.maze import PAPER_MAZES, paper_maze
-from neatnc_mj.robot import asset_dir, commands, wheel_speeds
+from neatnc_mj.robot import (
+    OMEGA_MAX,
+    RADIUS,
+    ROLLING_RADIUS,
+    V_MAX,
+    WHEEL_BASE,
+    WHEEL_RADIUS,
+    asset_dir,
+    commands,
+    wheel_speeds,
+)
+from neatnc_mj.sim import settled_state
 from neatnc_mj.world import GROUP_MARKER, GROUP_OBSTACLE, TIMESTEP, build_model, world_xml
 
 
@@ -30,9 +41,8 @@ def test_world_compiles_and_holds_the_maze(name: str) -> None:
         assert g.size[0] == pytest.approx(mv.radius) and g.group[0] == GROUP_OBSTACLE
     for cam in ("top", "robot/follow"):
         m.camera(cam)
-    assert [m.sensor(f"robot/ray{k}").type[0] for k in range(8)] == [
-        mujoco.mjtSensor.mjSENS_RANGEFINDER
-    ] * 8
+    # one sensor, computed at every substep: the chassis contact (radar is cast per control step)
+    assert m.nsensor == 1 and m.sensor("robot/hit").type[0] == mujoco.mjtSensor.mjSENS_CONTACT
 
 
 @pytest.mark.parametrize("name", PAPER_MAZES)
@@ -68,6 +78,92 @@ def test_command_mapping_matches_reference() -> None:
     np.testing.assert_allclose(v, [0.0, 0.30, 0.15, 0.30, 0.0])
     np.testing.assert_allclose(w, [0.0, 1.2, -1.2, 1.2, -0.6])
     wl, wr = wheel_speeds(np.array([0.3]), np.array([1.2]))
-    # w_l = (v - omega b / 2) / r, w_r = (v + omega b / 2) / r with b = 0.16, r = 0.033
-    assert wl[0] == pytest.approx((0.3 - 1.2 * 0.08) / 0.033)
-    assert wr[0] == pytest.approx((0.3 + 1.2 * 0.08) / 0.033)
+    # w_l = (v - omega b / 2) / r, w_r = (v + omega b / 2) / r, b = 0.13, r = 0.03285
+    assert wl[0] == pytest.approx((0.3 - 1.2 * 0.065) / 0.03285)
+    assert wr[0] == pytest.approx((0.3 + 1.2 * 0.065) / 0.03285)
+
+
+def _settled(maze_name: str = "dynamic") -> tuple[mujoco.MjModel, mujoco.MjData]:
+    m = build_model(paper_maze(maze_name))
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, settled_state(m, d), mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    mujoco.mj_forward(m, d)
+    return m, d
+
+
+def test_robot_dimensions_are_the_models() -> None:
+    """The figures the code uses (robot.py) are those of the compiled robot, from first principles:
+    the axle is the distance between the wheel centres, the rolling radius is the height of the
+    wheel centre above the MuJoCo contact point of the resting robot."""
+    m, d = _settled()
+    lw, rw = m.body("robot/left_wheel").id, m.body("robot/right_wheel").id
+    assert np.linalg.norm(d.xpos[lw] - d.xpos[rw]) == pytest.approx(WHEEL_BASE, abs=1e-9)
+    assert m.geom("robot/left_wheel").size[0] == pytest.approx(WHEEL_RADIUS)
+    assert m.geom("robot/chassis").size[0] == pytest.approx(RADIUS)
+    wheel = {m.geom("robot/left_wheel").id, m.geom("robot/right_wheel").id}
+    heights = [
+        d.xpos[lw][2] - d.contact[i].pos[2]
+        for i in range(d.ncon)
+        if {d.contact[i].geom1, d.contact[i].geom2} & wheel
+    ]
+    assert len(heights) == 2
+    assert heights[0] == pytest.approx(ROLLING_RADIUS, abs=2e-6)
+
+
+def test_whole_footprint_is_inside_the_body_radius() -> None:
+    """Every geom of the robot lies within the 0.10 m body radius of its centre axis (so the
+    chassis, the only geom that collides with walls, covers the footprint: no wheel can sink into
+    a wall unnoticed), and only the chassis can touch walls and movers."""
+    m = mujoco.MjModel.from_xml_path(str(asset_dir() / "robot.xml"))
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)  # the robot upright at the origin: body frame = world frame
+    base = m.body("base").id
+    for g in range(m.ngeom):
+        name = m.geom(g).name
+        assert m.body_rootid[m.geom_bodyid[g]] == base
+        size, kind = m.geom_size[g], m.geom_type[g]
+        if kind == mujoco.mjtGeom.mjGEOM_SPHERE or kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            reach = np.linalg.norm(d.geom_xpos[g][:2]) + size[0]
+        else:  # a box: its farthest corner
+            corners = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).T.reshape(-1, 3) * size
+            world = d.geom_xpos[g] + corners @ d.geom_xmat[g].reshape(3, 3).T
+            reach = np.hypot(*world[:, :2].T).max()
+        assert reach <= RADIUS + 1e-9, f"{name} reaches {reach:.4f} m from the centre"
+        walls_bit = 2  # the world's walls and movers have contype 2 (neatnc_mj.world)
+        assert bool(m.geom_conaffinity[g] & walls_bit) == (name == "chassis"), name
+
+
+def _drive(v: float, omega: float, seconds: float = 1.5) -> tuple[np.ndarray, np.ndarray, float]:
+    """Planar speed and yaw rate per substep from rest under a constant command, and the largest
+    speed of a wheel's contact point on the floor (its slip)."""
+    m, d = _settled()
+    wl, wr = wheel_speeds(np.array([v]), np.array([omega]))
+    d.ctrl[:] = [wl[0], wr[0]]
+    ids = [m.body("robot/left_wheel").id, m.body("robot/right_wheel").id]
+    vel = np.zeros(6)
+    speed, yaw, slip = [], [], 0.0
+    for _ in range(round(seconds / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+        speed.append(np.hypot(*d.qvel[:2]))
+        yaw.append(d.qvel[5])
+        for b in ids:
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
+            contact = vel[3:] + np.cross(vel[:3], [0.0, 0.0, -ROLLING_RADIUS])
+            slip = max(slip, float(np.hypot(contact[0], contact[1])))
+    return np.array(speed), np.array(yaw), slip
+
+
+def test_full_command_from_rest_reaches_v_max_without_slip_or_overshoot() -> None:
+    speed, _, slip = _drive(V_MAX, 0.0)
+    assert speed.max() <= 1.02 * V_MAX, f"overshoot to {speed.max():.4f} m/s"
+    assert speed[-1] == pytest.approx(V_MAX, rel=2e-3)
+    rise = np.argmax(speed >= 0.9 * V_MAX) * TIMESTEP
+    assert 0.1 < rise < 0.8, f"90% of v_max after {rise:.2f} s"
+    assert slip < 0.015 * V_MAX, f"contact points slip at {1000 * slip:.1f} mm/s"
+
+
+def test_full_turn_from_rest_reaches_omega_max_without_slip_or_overshoot() -> None:
+    _, yaw, slip = _drive(0.0, OMEGA_MAX)
+    assert yaw.max() <= 1.02 * OMEGA_MAX
+    assert yaw[-1] == pytest.approx(OMEGA_MAX, rel=1e-2)
+    assert slip < 0.015 * V_MAX

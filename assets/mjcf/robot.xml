@@ -4,7 +4,17 @@
   Collision filtering (contype / conaffinity bits): 1 = floor, 2 = walls and movers.
     wheels and casters touch only the floor; the chassis touches only walls and movers.
   Geom groups: 2 = robot (the world puts walls and movers in group 1).
-  Sensors: 8 rangefinders at the centre, 0.13 m up (above the wheels), ray k along heading + k*45 deg.
+  Footprint: every geom lies within 0.10 m of the centre axis (the paper's body radius), the
+    wheels too (spheres of 0.033 m at y = +-0.065 m reach 0.098 m), so the chassis is all that can
+    touch a wall and a wheel can never sink into one.
+  Sensors: the chassis contact sensor, read at every substep. The 8 radar sites (the centre,
+    0.13 m up, above the wheels; ray k along heading + k*45 deg) are cast by the simulator once per
+    control step with mj_multiRay: rangefinder sensors here would be computed at every substep.
+  Motors: velocity servos (kv 0.02 N m s/rad) with a 0.015 N m torque limit (an acceleration
+    limit): a full command from rest reaches 90% of v_max in 0.54 s and v_max exactly, with no
+    overshoot and the wheels' contact points creeping at under 1.5% of v_max (MuJoCo's soft
+    friction; kv 0.05 with no limit slipped at 80% of v_max and overshot by 6%).
+    scripts/timestep_study.py and tests/test_world.py show it.
 -->
 <mujoco model="neatnc_robot">
   <default>
@@ -43,11 +53,11 @@
       <site name="ray6" pos="0 0 0.13" zaxis="0 -1 0"/>
       <site name="ray7" pos="0 0 0.13" zaxis="1 -1 0"/>
       <camera name="follow" mode="trackcom" pos="0 -1.2 1.0" xyaxes="1 0 0 0 0.6 0.8"/>
-      <body name="left_wheel" pos="0 0.08 0.033">
+      <body name="left_wheel" pos="0 0.065 0.033">
         <joint name="left_wheel" class="wheel"/>
         <geom name="left_wheel" class="wheel"/>
       </body>
-      <body name="right_wheel" pos="0 -0.08 0.033">
+      <body name="right_wheel" pos="0 -0.065 0.033">
         <joint name="right_wheel" class="wheel"/>
         <geom name="right_wheel" class="wheel"/>
       </body>
@@ -55,19 +65,11 @@
   </worldbody>
 
   <actuator>
-    <velocity name="left" joint="left_wheel" kv="0.05" ctrlrange="-15 15" forcerange="-1.5 1.5"/>
-    <velocity name="right" joint="right_wheel" kv="0.05" ctrlrange="-15 15" forcerange="-1.5 1.5"/>
+    <velocity name="left" joint="left_wheel" kv="0.02" ctrlrange="-15 15" forcerange="-0.015 0.015"/>
+    <velocity name="right" joint="right_wheel" kv="0.02" ctrlrange="-15 15" forcerange="-0.015 0.015"/>
   </actuator>
 
   <sensor>
-    <rangefinder name="ray0" site="ray0"/>
-    <rangefinder name="ray1" site="ray1"/>
-    <rangefinder name="ray2" site="ray2"/>
-    <rangefinder name="ray3" site="ray3"/>
-    <rangefinder name="ray4" site="ray4"/>
-    <rangefinder name="ray5" site="ray5"/>
-    <rangefinder name="ray6" site="ray6"/>
-    <rangefinder name="ray7" site="ray7"/>
     <!-- contacts of the chassis (with walls and movers: nothing else can touch it) -->
     <contact name="hit" geom1="chassis" num="1" data="found"/>
   </sensor>

@@ -65,11 +65,11 @@
         <site name="robot/ray6" pos="0 0 0.13" quat="0.707107 0.707107 0 0"/>
         <site name="robot/ray7" pos="0 0 0.13" quat="0.707107 0.5 0.5 0"/>
         <camera name="robot/follow" quat="0.894427 0.447214 0 0" pos="0 -1.2 1" mode="trackcom"/>
-        <body name="robot/left_wheel" pos="0 0.08 0.033">
+        <body name="robot/left_wheel" pos="0 0.065 0.033">
           <joint name="robot/left_wheel" class="robot/wheel"/>
           <geom name="robot/left_wheel" class="robot/wheel" mass="0.05"/>
         </body>
-        <body name="robot/right_wheel" pos="0 -0.08 0.033">
+        <body name="robot/right_wheel" pos="0 -0.065 0.033">
           <joint name="robot/right_wheel" class="robot/wheel"/>
           <geom name="robot/right_wheel" class="robot/wheel" mass="0.05"/>
         </body>
@@ -78,19 +78,11 @@
   </worldbody>
 
   <actuator>
-    <general name="robot/left" joint="robot/left_wheel" ctrlrange="-15 15" forcerange="-1.5 1.5" input="vel" biastype="affine" gainprm="0.05" biasprm="0 0 -0.05"/>
-    <general name="robot/right" joint="robot/right_wheel" ctrlrange="-15 15" forcerange="-1.5 1.5" input="vel" biastype="affine" gainprm="0.05" biasprm="0 0 -0.05"/>
+    <general name="robot/left" joint="robot/left_wheel" ctrlrange="-15 15" forcerange="-0.015 0.015" input="vel" biastype="affine" gainprm="0.02" biasprm="0 0 -0.02"/>
+    <general name="robot/right" joint="robot/right_wheel" ctrlrange="-15 15" forcerange="-0.015 0.015" input="vel" biastype="affine" gainprm="0.02" biasprm="0 0 -0.02"/>
   </actuator>
 
   <sensor>
-    <rangefinder site="robot/ray0" name="robot/ray0"/>
-    <rangefinder site="robot/ray1" name="robot/ray1"/>
-    <rangefinder site="robot/ray2" name="robot/ray2"/>
-    <rangefinder site="robot/ray3" name="robot/ray3"/>
-    <rangefinder site="robot/ray4" name="robot/ray4"/>
-    <rangefinder site="robot/ray5" name="robot/ray5"/>
-    <rangefinder site="robot/ray6" name="robot/ray6"/>
-    <rangefinder site="robot/ray7" name="robot/ray7"/>
     <contact geom1="robot/chassis" name="robot/hit"/>
   </sensor>
 </mujoco>

@@ -10,7 +10,9 @@ from gymnasium import spaces
 
 from neatnc_mj import cells as cells_mod
 from neatnc_mj import fitness as fit
+from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.maze import Maze, resolve_maze
+from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Simulator, State
 
 
@@ -29,6 +31,8 @@ class MazeEnv(gym.Env):
     ``observation="cells"`` the 21 navigation cells. Action: (angular, linear) in [-1, 1],
     mapped exactly as the networks' outputs. An episode terminates when the robot collides or
     arrives; truncation at 1,000 steps is left to ``TimeLimit`` (``max_episode_steps``).
+    ``cells`` names the border-cell model and ``radar_range`` the radar's range (m), as
+    everywhere (``neatnc_mj.border``).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -42,6 +46,8 @@ class MazeEnv(gym.Env):
         height: int = 480,
         camera: str = "top",
         sense: tuple[str, ...] | None = None,
+        cells: str = DEFAULT_CELLS,
+        radar_range: float = RADAR_RANGE,
     ) -> None:
         if observation not in ("radar", "cells"):
             raise ValueError(f"observation must be 'radar' or 'cells', got {observation!r}")
@@ -56,7 +62,7 @@ class MazeEnv(gym.Env):
         sense = (observation,) if sense is None else tuple(sense)
         if observation not in sense:
             raise ValueError(f"sense {sense!r} must include the observation {observation!r}")
-        self.sim = Simulator(self.maze, 1, observe=sense)
+        self.sim = Simulator(self.maze, 1, observe=sense, cells=cells, radar_range=radar_range)
         self.observation_space = (
             spaces.Box(0.0, 1.0, (8,), dtype=np.float32)
             if observation == "radar"

@@ -20,9 +20,11 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from neatnc_mj import fitness as fit
+from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.envs.maze_env import cells_space
 from neatnc_mj.envs.registration import MAX_EPISODE_STEPS
 from neatnc_mj.maze import Maze, resolve_maze
+from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Simulator
 
 
@@ -35,6 +37,8 @@ class MazeVecEnv(VecEnv):
         n_envs: int,
         observation: str = "radar",
         max_episode_steps: int = MAX_EPISODE_STEPS,
+        cells: str = DEFAULT_CELLS,
+        radar_range: float = RADAR_RANGE,
     ) -> None:
         if observation not in ("radar", "cells"):
             raise ValueError(f"observation must be 'radar' or 'cells', got {observation!r}")
@@ -43,7 +47,9 @@ class MazeVecEnv(VecEnv):
         self.maze = maze if isinstance(maze, Maze) else resolve_maze(maze)
         self.observation = observation
         self.max_episode_steps = max_episode_steps
-        self.sim = Simulator(self.maze, n_envs, observe=(observation,))
+        self.sim = Simulator(
+            self.maze, n_envs, observe=(observation,), cells=cells, radar_range=radar_range
+        )
         self.render_mode = None
         radar = spaces.Box(0.0, 1.0, (8,), dtype=np.float32)
         obs_space = radar if observation == "radar" else cells_space()
