@@ -489,3 +489,40 @@ def test_fan_matches_coarse_trimesh_movers(name: str) -> None:
     exercise the tracing of every difference to a facet (grids agree for ~99.0% of the poses
     in dynamic, ~99.6% in zigzag)."""
     _check_trimesh(name, 3000, seed=2, sections=16, min_agree=0.98)
+
+
+@pytest.mark.parametrize("name", ["smaze", "zigzag"])
+def test_radar_equals_mujoco_rangefinders_on_the_radar_sites(name: str) -> None:
+    """The radar cast once per control step reads what MuJoCo rangefinders on the robot's 8
+    radar sites read (the sensors are added to a copy of the world for the comparison)."""
+    import mujoco
+
+    from neatnc_mj.world import build_spec
+
+    maze = paper_maze(name)
+    spec = build_spec(maze)
+    for k in range(8):
+        spec.add_sensor(
+            name=f"rf{k}",
+            type=mujoco.mjtSensor.mjSENS_RANGEFINDER,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname=f"robot/ray{k}",
+            intprm=[1, 0, 0],  # the distance (XML's default data="dist")
+        )
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    sim = Simulator(maze, 1, seed=0)
+    sim.reset()
+    poses, phases = free_poses(maze, 200, seed=4)
+    adr = [m.sensor_adr[m.sensor(f"rf{k}").id] for k in range(8)]
+    for pose, ph in zip(poses, phases, strict=True):
+        s = sense(sim, *pose, phase=ph)
+        d.qpos[:3] = [pose[0], pose[1], 0.0]
+        d.qpos[3:7] = [math.cos(pose[2] / 2), 0, 0, math.sin(pose[2] / 2)]
+        if len(maze.movers):
+            d.mocap_pos[:, :2] = sim.mover_positions(ph)
+            d.mocap_pos[:, 2] = MOVER_HEIGHT / 2
+        mujoco.mj_forward(m, d)
+        raw = d.sensordata[adr]
+        want = np.where((raw < 0) | (raw > 1.0), 1.0, raw)
+        np.testing.assert_allclose(s.radar[0], want, atol=1e-9)
