@@ -180,10 +180,14 @@ def _sweep_time(sweeps: object, n_rows: int) -> list[str]:
 def _results(mazes: list[str], by_maze: dict[str, list[dict]]) -> list[str]:
     lines = ["## Results beside the paper (Table 3)", ""]
     lines += [
-        "Each cell is *ours / paper*; means over our n runs and the paper's 30. Fitness in the "
-        "paper's units, path length of the final best agent in cm, wall time per run in s, "
-        "success rate. The paper's times (Ryzen 7 4800H) are mostly its 60 fps drawing cap, "
-        "so times compare only loosely. Fitness spread is ours only.",
+        "Each cell is *ours / paper*; means over our n runs and the paper's 30. Fitness, path "
+        "and success are the winner's (the best genome of the run, in its own episode with the "
+        "movers it was scored with); path length in cm over the runs that reached the goal "
+        "only (k of them); wall time per run in s. *final best* is the paper's convention, "
+        "the success of the final generation's best agent (its code records that one; a run "
+        "that stopped at the fitness threshold has its winner in that generation). The "
+        "paper's times (Ryzen 7 4800H) are mostly its 60 fps drawing cap, so times compare "
+        "only loosely. Fitness spread is ours only.",
         "",
     ]
     body = []
@@ -192,9 +196,13 @@ def _results(mazes: list[str], by_maze: dict[str, list[dict]]) -> list[str]:
         for a in st.sort_algos(r["algo"] for r in rows):
             mine = [r for r in rows if r["algo"] == a]
             fit = st.by_algo(mine, "fitness")[a]
-            path = st.by_algo(mine, "path_length")[a]
+            path = st.successful_paths(mine)[a]
             time = st.by_algo(mine, "wall_time_s")[a]
             rate = 100.0 * _mean([bool(r.get("success")) for r in mine])
+            finals = [
+                r["final_best_success"] for r in mine if r.get("final_best_success") is not None
+            ]
+            final = f"{100.0 * _mean([bool(f) for f in finals]):.0f}%" if finals else "—"
             q1, med, q3 = np.percentile(fit, [25, 50, 75]) if fit else (math.nan,) * 3
             sd = float(np.std(fit, ddof=1)) if len(fit) > 1 else math.nan
             pr = PAPER_TABLE.get((m, a))
@@ -205,13 +213,15 @@ def _results(mazes: list[str], by_maze: dict[str, list[dict]]) -> list[str]:
                     str(len(mine)),
                     f"{_num(_mean(fit))} / {_num(pr.fitness) if pr else '—'}",
                     f"{_num(sd)}; {_num(med)} [{_num(q1)}, {_num(q3)}]",
-                    f"{_num(_mean(path))} / {_num(pr.path) if pr else '—'}",
+                    f"{_num(_mean(path))} / {_num(pr.path) if pr else '—'} (k {len(path)})",
                     f"{_num(_mean(time))} / {_num(pr.time) if pr else '—'}",
                     f"{rate:.2f}% / {f'{pr.success:g}%' if pr else '—'}",
+                    final,
                 ]
             )
     header = ["maze", "algorithm", "n", "fitness", "fitness sd; median [Q1, Q3]", "path (cm)"]
-    return lines + _table([*header, "time (s)", "success"], body) + [""]
+    header += ["time (s)", "success", "final best"]
+    return lines + _table(header, body) + [""]
 
 
 def _tests(mazes: list[str], tests: dict[str, dict]) -> list[str]:
@@ -257,7 +267,8 @@ def _posthoc(mazes: list[str], by_maze: dict[str, list[dict]], fig_dir: Path) ->
     lines += [
         "Dunn's test p-values (tie-corrected, two-sided, Holm-adjusted) per pair. The diagrams "
         "place each algorithm at its mean rank in the pooled runs (1 = best: highest fitness, "
-        "shortest path); a bar joins algorithms that Dunn's test does not tell apart (p > 0.05).",
+        "shortest path; path lengths of the runs that reached the goal only); a bar joins "
+        "algorithms that Dunn's test does not tell apart (p > 0.05).",
         "",
     ]
     labels = {"fitness": ("fitness", True), "path length": ("path_length", False)}
@@ -268,8 +279,12 @@ def _posthoc(mazes: list[str], by_maze: dict[str, list[dict]], fig_dir: Path) ->
             lines += ["Only one algorithm: nothing to compare.", ""]
             continue
         for name, (field, higher) in labels.items():
-            groups = {_label(a): v for a, v in st.by_algo(rows, field).items()}
-            lines += [f"Dunn p-values on {name}:", "", *_dunn_table(st.by_algo(rows, field)), ""]
+            values = st.by_algo(rows, field) if field == "fitness" else st.successful_paths(rows)
+            groups = {_label(a): v for a, v in values.items()}
+            if len([v for v in values.values() if v]) < 2:
+                lines += [f"Dunn on {name}: fewer than two algorithms with values.", ""]
+                continue
+            lines += [f"Dunn p-values on {name}:", "", *_dunn_table(values), ""]
             if not any(groups.values()):
                 continue
             png = f"cd-{m}-{name.split()[0]}.png"

@@ -154,7 +154,8 @@ def cd_diagram(
 
 
 def maze_tests(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """The paper's three tests on the rows of one maze: ``fitness``, ``path`` (Kruskal-Wallis)
+    """The paper's three tests on the rows of one maze: ``fitness``, ``path`` (Kruskal-Wallis;
+    path lengths of the successful runs only: a run that crashes at once has a short path)
     and ``success`` (chi-square) p-values, ``n`` runs per algorithm, ``algos`` in the paper's
     order, and ``undefined``: for each test, why it is NaN (None when it is defined)."""
     mazes = {r.get("maze") for r in rows}
@@ -162,7 +163,7 @@ def maze_tests(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         raise ValueError(f"maze_tests takes the rows of one maze, got mazes {sorted(mazes)}")
     algos = sort_algos(r["algo"] for r in rows)
     fitness = by_algo(rows, "fitness", algos)
-    path = by_algo(rows, "path_length", algos)
+    path = successful_paths(rows, algos)
     success = {a: [bool(r.get("success")) for r in rows if r["algo"] == a] for a in algos}
     return {
         "algos": algos,
@@ -176,6 +177,14 @@ def maze_tests(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             "success": chi_square_undefined(success),
         },
     }
+
+
+def successful_paths(
+    rows: Sequence[Mapping[str, Any]], algos: Sequence[str] | None = None
+) -> dict[str, list[float]]:
+    """Path lengths (cm) of the runs that reached the goal, grouped by algorithm."""
+    algos = sort_algos(r["algo"] for r in rows) if algos is None else algos
+    return by_algo([r for r in rows if r.get("success")], "path_length", algos)
 
 
 def by_algo(

@@ -27,7 +27,7 @@ FIT = {
     ("dynamic", "ppo"): [1000, 1500, 2500, 3000],  # mean 2000
 }
 PATH = {
-    ("smaze", "neat-nc"): [1800, 1900, 2000, 2100],  # mean 1950
+    ("smaze", "neat-nc"): [1800, 1900, 2000, 2100],  # successful runs' mean 1900
     ("smaze", "neat"): [2000, 2100, 2200, 2300],
     ("smaze", "ppo"): [1500, 2500, 2600, 2700],
     ("dynamic", "neat-nc"): [800, 820, 840, 860],  # mean 830
@@ -66,6 +66,8 @@ def make_root(root: Path, algos=ALGOS, mazes=MAZES, seeds=range(4)) -> Path:
                     "fitness": float(FIT[maze, algo][s]),
                     "path_length": float(PATH[maze, algo][s]),
                     "success": SUCCESS[maze, algo][s],
+                    # the paper's convention: seed 2's final generation lost the goal
+                    "final_best_success": SUCCESS[maze, algo][s] and s != 2,
                     "wall_time_s": WALL[algo] + s,
                     "generations": None if algo == "ppo" else 10,
                     "agent_steps": 1000,
@@ -118,9 +120,10 @@ def test_full_report(tmp_path: Path) -> None:
         "4",
         "9150.00 / 9208.49",
         "129.10; 9150.00 [9075.00, 9225.00]",
-        "1950.00 / 1900.63",
+        "1900.00 / 1900.63 (k 3)",  # the paths of the 3 runs that reached the goal
         "101.50 / 176.20",
         "75.00% / 93.33%",
+        "50%",
     ]
     dyn = _line(md, "| 2 (dynamic) | NEAT-NC |")
     assert "10875.00 / 10577.67" in dyn and "830.00 / 832.66" in dyn and "100.00% / 100%" in dyn
@@ -137,7 +140,12 @@ def test_full_report(tmp_path: Path) -> None:
     # the tests: ours equal the stats functions', formatted, beside the paper's
     for maze, label in (("smaze", "1 (smaze)"), ("dynamic", "2 (dynamic)")):
         fit = st.kruskal_p({a: FIT[maze, a] for a in ALGOS})
-        path = st.kruskal_p({a: PATH[maze, a] for a in ALGOS})
+        path = st.kruskal_p(
+            {
+                a: [p for p, ok in zip(PATH[maze, a], SUCCESS[maze, a], strict=True) if ok]
+                for a in ALGOS
+            }
+        )
         succ = st.chi_square_p({a: SUCCESS[maze, a] for a in ALGOS})
         assert all(math.isfinite(p) for p in (fit, path, succ))
         row = _line(md, f"| {label} | NEAT-NC 4, NEAT 4, PPO 4 |")

@@ -143,7 +143,10 @@ def test_maze_tests_uses_rows() -> None:
     t = st.maze_tests(rows)
     assert t["n"] == {"a": 5, "b": 4, "c": 5}
     assert t["fitness"] == st.kruskal_p(TIED)
-    assert t["path"] == pytest.approx(t["fitness"], rel=1e-12)  # a shift keeps the ranks
+    # path lengths of the successful runs only (fitness > 4); a shift keeps the ranks
+    assert t["path"] == pytest.approx(
+        st.kruskal_p({a: [f for f in v if f > 4] for a, v in TIED.items()}), rel=1e-12
+    )
     succ = {a: [f > 4 for f in v] for a, v in TIED.items()}
     assert t["success"] == st.chi_square_p(succ)
     assert t["undefined"] == {"fitness": None, "path": None, "success": None}
