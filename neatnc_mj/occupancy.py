@@ -36,14 +36,6 @@ def _grid(radius: float) -> np.ndarray:
     return radius * np.array([-1.0, -1.0 / 3.0, 1.0 / 3.0, 1.0])
 
 
-def _cells_of(p: np.ndarray, grid: np.ndarray) -> np.ndarray:
-    """(..., 9) bool: which cells (closed squares) agent-frame points ``p`` (..., 2) lie in."""
-    x, y = p[..., 0, None], p[..., 1, None]
-    col = (x >= grid[:-1] - EPS) & (x <= grid[1:] + EPS)
-    row = (y >= grid[:-1] - EPS) & (y <= grid[1:] + EPS)
-    return (row[..., :, None] & col[..., None, :]).reshape(*p.shape[:-1], 9)
-
-
 def _square_candidates(radius: float) -> np.ndarray:
     """(9, 9, 2) for each cell: the agent, its feet on the cell's 4 edge lines and the cell's 4
     corners, NaN where such a point is outside the cell or beyond R (depends on R only)."""
@@ -86,9 +78,24 @@ def _to_agent(poses: np.ndarray, xy: np.ndarray) -> np.ndarray:
 
 
 def _fire(cand: np.ndarray, ok: np.ndarray, grid: np.ndarray, radius: float) -> np.ndarray:
-    """(P, 9): cells holding a feasible candidate (P, K, 2) within R; ``ok`` (P, K) feasible."""
-    ok = ok & (np.einsum("pki,pki->pk", cand, cand) <= (radius + EPS) ** 2)
-    return (_cells_of(cand, grid) & ok[..., None]).any(1)
+    """(P, 9): cells holding a feasible candidate (P, K, 2) within R; ``ok`` (P, K) feasible.
+
+    A candidate lies in one cell, or in two or four where it is within ``EPS`` of a grid line
+    (closed cells): its lowest and highest column and row are scattered into the output."""
+    x, y = cand[..., 0], cand[..., 1]
+    ok = ok & (x * x + y * y <= (radius + EPS) ** 2)
+    side = (grid[-1] - grid[0]) / 3.0
+    with np.errstate(invalid="ignore"):
+        cols = [np.clip(np.floor((x - grid[0] + e) / side), 0, 2) for e in (-EPS, EPS)]
+        rows = [np.clip(np.floor((y - grid[0] + e) / side), 0, 2) for e in (-EPS, EPS)]
+    p = len(cand)
+    out = np.zeros((p, 10))
+    base = np.arange(p)[:, None] * 10
+    for c in cols:
+        for r in rows:
+            idx = np.where(ok, r * 3 + c, 9.0)
+            out.reshape(-1)[(base + idx).astype(np.intp)] = 1.0
+    return out[:, :9] > 0
 
 
 def _lines_cross_grid(q: np.ndarray, e: np.ndarray, grid: np.ndarray) -> np.ndarray:
@@ -120,9 +127,9 @@ def boxes_fire(
     hx, hy = boxes[:, 2, None], boxes[:, 3, None]
 
     def in_box(p: np.ndarray) -> np.ndarray:
-        d = p - c[:, None, :]
-        du = np.abs(np.einsum("pki,pi->pk", d, u))
-        dv = np.abs(np.einsum("pki,pi->pk", d, v))
+        dx, dy = p[..., 0] - c[:, 0, None], p[..., 1] - c[:, 1, None]
+        du = np.abs(dx * u[:, 0, None] + dy * u[:, 1, None])
+        dv = np.abs(dx * v[:, 0, None] + dy * v[:, 1, None])
         return (du <= hx + EPS) & (dv <= hy + EPS)
 
     # edge lines: through c +- hx u along v, and through c +- hy v along u
@@ -169,8 +176,8 @@ def discs_fire(
     own = np.concatenate([near[:, None, :], cross], 1)
 
     def in_disc(p: np.ndarray) -> np.ndarray:
-        d = p - c[:, None, :]
-        return np.einsum("pki,pki->pk", d, d) <= (rho[:, None] + EPS) ** 2
+        dx, dy = p[..., 0] - c[:, 0, None], p[..., 1] - c[:, 1, None]
+        return dx * dx + dy * dy <= (rho[:, None] + EPS) ** 2
 
     fire = _fire(own, in_disc(own), grid, radius)
     sq = square.reshape(-1, 2)
