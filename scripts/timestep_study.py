@@ -1,5 +1,6 @@
 """Accuracy and cost of the physics timestep: 5 s straight at full command and turning on the
-spot, for several dt, against dt = 0.002 s as the reference.
+spot, for several dt, against dt = 0.002 s as the reference; then the start-up of the robot at
+dt = 0.01 s: a full command from rest, its rise time, overshoot and wheel slip.
 
     python scripts/timestep_study.py
 """
@@ -10,18 +11,9 @@ import time
 
 import numpy as np
 
-from neatnc_mj.maze import Maze, Wall
+from neatnc_mj.dynamics import OPEN, from_rest
+from neatnc_mj.robot import OMEGA_MAX, V_MAX
 from neatnc_mj.sim import Simulator
-
-OPEN = Maze(
-    name="open",
-    size=(8.0, 6.0),
-    walls=(Wall(0, 0, 8, 0.1),),
-    start=(1.0, 3.0, 0.0),
-    goal=(7.5, 5.5),
-    goal_radius=0.2,
-    see_zone=(7.0, 5.0, 8.0, 6.0),
-)
 
 
 def measure(dt: float) -> tuple[float, float, float]:
@@ -46,6 +38,15 @@ def main() -> None:
         print(
             f"{dt:9.3f} {round(0.1 / dt):10d} {d:18.4f} {100 * (d - ref_d) / ref_d:+6.2f}% "
             f"{w:18.4f} {100 * (w - ref_w) / ref_w:+6.2f}% {c * 1e6:8.0f}"
+        )
+    print("\nstart-up from rest at dt 0.01 s (full command; slip: a wheel's contact point)")
+    print("  command        target   peak     overshoot  90% after  final    slip (mm/s)")
+    for label, v, w in (("straight", V_MAX, 0.0), ("spin", 0.0, OMEGA_MAX)):
+        r = from_rest(v, w)
+        x, target = (r.speed, V_MAX) if v else (r.yaw_rate, OMEGA_MAX)
+        print(
+            f"  {label:12s} {target:7.3f} {x.max():8.4f} {100 * (x.max() / target - 1):+9.2f}% "
+            f"{r.rise(x, target):8.2f} s {x[-1]:8.4f} {1000 * r.slip:10.1f}"
         )
 
 

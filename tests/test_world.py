@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from neatnc_mj.dynamics import from_rest
 from neatnc_mj.maze import PAPER_MAZES, paper_maze
 from neatnc_mj.robot import (
     OMEGA_MAX,
@@ -133,37 +134,19 @@ def test_whole_footprint_is_inside_the_body_radius() -> None:
         assert bool(m.geom_conaffinity[g] & walls_bit) == (name == "chassis"), name
 
 
-def _drive(v: float, omega: float, seconds: float = 1.5) -> tuple[np.ndarray, np.ndarray, float]:
-    """Planar speed and yaw rate per substep from rest under a constant command, and the largest
-    speed of a wheel's contact point on the floor (its slip)."""
-    m, d = _settled()
-    wl, wr = wheel_speeds(np.array([v]), np.array([omega]))
-    d.ctrl[:] = [wl[0], wr[0]]
-    ids = [m.body("robot/left_wheel").id, m.body("robot/right_wheel").id]
-    vel = np.zeros(6)
-    speed, yaw, slip = [], [], 0.0
-    for _ in range(round(seconds / m.opt.timestep)):
-        mujoco.mj_step(m, d)
-        speed.append(np.hypot(*d.qvel[:2]))
-        yaw.append(d.qvel[5])
-        for b in ids:
-            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
-            contact = vel[3:] + np.cross(vel[:3], [0.0, 0.0, -ROLLING_RADIUS])
-            slip = max(slip, float(np.hypot(contact[0], contact[1])))
-    return np.array(speed), np.array(yaw), slip
-
-
 def test_full_command_from_rest_reaches_v_max_without_slip_or_overshoot() -> None:
-    speed, _, slip = _drive(V_MAX, 0.0)
-    assert speed.max() <= 1.02 * V_MAX, f"overshoot to {speed.max():.4f} m/s"
-    assert speed[-1] == pytest.approx(V_MAX, rel=2e-3)
-    rise = np.argmax(speed >= 0.9 * V_MAX) * TIMESTEP
+    r = from_rest(V_MAX, 0.0)
+    assert r.speed.max() <= 1.02 * V_MAX, f"overshoot to {r.speed.max():.4f} m/s"
+    assert r.speed[-1] == pytest.approx(V_MAX, rel=2e-3)
+    rise = r.rise(r.speed, V_MAX)
     assert 0.1 < rise < 0.8, f"90% of v_max after {rise:.2f} s"
-    assert slip < 0.015 * V_MAX, f"contact points slip at {1000 * slip:.1f} mm/s"
+    # MuJoCo's soft friction lets a driven contact creep; a slipping wheel (kv 0.05, no torque
+    # limit) reached 240 mm/s here
+    assert r.slip < 0.015 * V_MAX, f"contact points slip at {1000 * r.slip:.1f} mm/s"
 
 
 def test_full_turn_from_rest_reaches_omega_max_without_slip_or_overshoot() -> None:
-    _, yaw, slip = _drive(0.0, OMEGA_MAX)
-    assert yaw.max() <= 1.02 * OMEGA_MAX
-    assert yaw[-1] == pytest.approx(OMEGA_MAX, rel=1e-2)
-    assert slip < 0.015 * V_MAX
+    r = from_rest(0.0, OMEGA_MAX)
+    assert r.yaw_rate.max() <= 1.02 * OMEGA_MAX
+    assert r.yaw_rate[-1] == pytest.approx(OMEGA_MAX, rel=1e-2)
+    assert r.slip < 0.015 * V_MAX
