@@ -16,8 +16,13 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import tomli_w
-import tomllib
+
+try:
+    import tomllib
+except ImportError:  # Python 3.10
+    import tomli as tomllib
 
 ROBOT_RADIUS = 0.10
 """Body radius of the robot in metres (paper: 10 px)."""
@@ -210,6 +215,15 @@ def validate(m: Maze) -> None:
             raise MazeError(f"{where}: movers[{i}] ranges must be >= 0, got {mv}")
         if not math.isfinite(mv.speed):
             raise MazeError(f"{where}: movers[{i}].speed must be a finite number")
+        # the mover's path (every phase) must keep clear of the robot on its start
+        phi = np.linspace(0.0, 2 * np.pi, 721)
+        gap = np.hypot(mv.cx + np.sin(phi) * mv.range_x - sx, mv.cy + np.cos(phi) * mv.range_y - sy)
+        if gap.min() < mv.radius + ROBOT_RADIUS:
+            raise MazeError(
+                f"{where}: movers[{i}] passes over the start ({sx}, {sy}): its path comes within "
+                f"{gap.min():.3f} m of it, less than its radius plus the robot's "
+                f"({mv.radius + ROBOT_RADIUS:.2f} m); move the start or the mover"
+            )
 
 
 # ---------------------------------------------------------------- files
@@ -280,9 +294,11 @@ def load_maze(path: str | Path) -> Maze:
     if p.suffix not in (".json", ".toml"):
         raise MazeError(f"{p}: a maze file must end in .json or .toml")
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8")
     except OSError as e:
         raise MazeError(f"{p}: cannot read maze file ({e.strerror})") from None
+    except UnicodeDecodeError:
+        raise MazeError(f"{p}: not a text file (not UTF-8); a maze file is JSON or TOML") from None
     try:
         d = json.loads(text) if p.suffix == ".json" else tomllib.loads(text)
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as e:

@@ -157,6 +157,11 @@ BAD = [
     ("negative range", _mod(**{"movers.1.range_x": -1}), r"movers\[1\] ranges must be >= 0"),
     ("goal radius", _mod(goal_radius=0), "goal_radius must be positive"),
     ("nan", _mod(goal=[float("nan"), 1.0]), "finite"),
+    (
+        "start in a mover's path",
+        _mod(**{"movers.0.cx": 1.5, "movers.0.cy": 5.1}),
+        r"movers\[0\] passes over the start",
+    ),
 ]
 
 
@@ -177,6 +182,11 @@ def test_bad_toml_and_suffix(tmp_path: Path) -> None:
         load_maze(write(tmp_path, "{}", ".yaml"))
     with pytest.raises(MazeError, match="cannot read maze file"):
         load_maze(tmp_path / "absent.json")
+    binary = tmp_path / "binary.json"
+    binary.write_bytes(bytes(range(256)))
+    with pytest.raises(MazeError, match="not a text file") as err:
+        load_maze(binary)
+    assert str(binary) in str(err.value) and "\n" not in str(err.value)
 
 
 def test_hand_written_toml(tmp_path: Path) -> None:
