@@ -49,7 +49,7 @@ def test_vec_env_refuses_bad_actions() -> None:
     venv.reset()
     with pytest.raises(ValueError, match="finite"):
         venv.step(np.array([[0.0, np.nan], [0.0, 0.0]]))
-    with pytest.raises(ValueError, match="n_envs"):
+    with pytest.raises(ValueError, match="number of envs"):
         MazeVecEnv("smaze", 0)
 
 

@@ -11,17 +11,18 @@ ENV_IDS = {
 }
 MAX_EPISODE_STEPS = 1000
 ENTRY_POINT = "neatnc_mj.envs.maze_env:MazeEnv"
+VECTOR_ENTRY_POINT = "neatnc_mj.envs.vector:MazeVectorEnv"
 
 
 def register_envs() -> None:
-    """Register the three paper mazes and ``NeatNC/Maze-v0`` (pass ``maze=`` a name or file)."""
-    for env_id, maze in ENV_IDS.items():
+    """Register the three paper mazes and ``NeatNC/Maze-v0`` (pass ``maze=`` a name or file),
+    each with ``MazeEnv`` and, for ``gymnasium.make_vec``, ``MazeVectorEnv``."""
+    for env_id, maze in [*ENV_IDS.items(), ("NeatNC/Maze-v0", None)]:
         if env_id not in gym.registry:
             gym.register(
                 env_id,
                 entry_point=ENTRY_POINT,
+                vector_entry_point=VECTOR_ENTRY_POINT,
                 max_episode_steps=MAX_EPISODE_STEPS,
-                kwargs={"maze": maze},
+                kwargs={} if maze is None else {"maze": maze},
             )
-    if "NeatNC/Maze-v0" not in gym.registry:
-        gym.register("NeatNC/Maze-v0", entry_point=ENTRY_POINT, max_episode_steps=MAX_EPISODE_STEPS)

@@ -1,0 +1,126 @@
+"""Many robots in one simulator, each its own episode: the stepping both vector envs share.
+
+``RobotBatch`` holds the simulator, one generator per robot (env ``i`` seeded ``s`` draws its
+mover phases as ``MazeEnv.reset(seed=s)`` does), the step counts and returns. It steps every
+robot at once (one ``mujoco.rollout`` call, one pass of sensing and fitness) and resets the robots
+it is told to; what to do when an episode ends is the wrapper's: SB3's ``MazeVecEnv`` resets at
+once (same-step), Gymnasium's ``MazeVectorEnv`` on the next step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium import spaces
+
+from neatnc_mj import fitness as fit
+from neatnc_mj.border import DEFAULT_CELLS
+from neatnc_mj.envs.maze_env import cells_space
+from neatnc_mj.maze import Maze, resolve_maze
+from neatnc_mj.robot import RADAR_RANGE
+from neatnc_mj.sim import Simulator, State
+
+
+@dataclass(frozen=True)
+class BatchStep:
+    """What one step of every robot gave (arrays of n)."""
+
+    state: State
+    reward: np.ndarray
+    """float64, the terms summed in ``MazeEnv``'s order (so the floats are the same)."""
+    terminated: np.ndarray
+    truncated: np.ndarray
+
+
+def observation_space(observation: str) -> spaces.Box:
+    """The space of one robot's observation."""
+    if observation == "radar":
+        return spaces.Box(0.0, 1.0, (8,), dtype=np.float32)
+    return cells_space()
+
+
+ACTION_SPACE = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+
+
+class RobotBatch:
+    """``n`` robots in ``maze``, each with its own episode and movers."""
+
+    def __init__(
+        self,
+        maze: str | Maze,
+        n: int,
+        observation: str = "radar",
+        max_episode_steps: int = fit.EPISODE_STEPS,
+        cells: str = DEFAULT_CELLS,
+        radar_range: float = RADAR_RANGE,
+    ) -> None:
+        if observation not in ("radar", "cells"):
+            raise ValueError(f"observation must be 'radar' or 'cells', got {observation!r}")
+        if n < 1:
+            raise ValueError(f"the number of envs must be >= 1, got {n}")
+        if max_episode_steps < 1:
+            raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps}")
+        self.maze = maze if isinstance(maze, Maze) else resolve_maze(maze)
+        self.n = n
+        self.observation = observation
+        self.max_episode_steps = max_episode_steps
+        self.sim = Simulator(
+            self.maze, n, observe=(observation,), cells=cells, radar_range=radar_range
+        )
+        self.rngs = [np.random.default_rng() for _ in range(n)]
+        self.t = np.zeros(n, dtype=np.int64)
+        self.returns = np.zeros(n)
+        self.state: State | None = None
+        self._goal = np.asarray(self.maze.goal)
+        self._n_movers = len(self.maze.movers)
+
+    def seed(self, i: int, seed: int | None) -> None:
+        """Reseed robot ``i``'s generator (its next episodes' mover phases)."""
+        self.rngs[i] = np.random.default_rng(seed)
+
+    def obs(self, state: State | None = None) -> np.ndarray:
+        """(n, d) float32 observations of ``state`` (default: the current one)."""
+        s = self.state if state is None else state
+        return getattr(s, self.observation).astype(np.float32)
+
+    def reset(self, idx: Sequence[int] | np.ndarray) -> State:
+        """New episodes for robots ``idx`` (phases drawn from their generators)."""
+        idx = np.asarray(idx, dtype=np.intp)
+        phases = np.array([self.rngs[i].uniform(0.0, 2 * np.pi, self._n_movers) for i in idx])
+        self.state = self.sim.reset_agents(idx, phases.reshape(len(idx), self._n_movers))
+        self.t[idx] = 0
+        self.returns[idx] = 0.0
+        return self.state
+
+    def step(self, actions: np.ndarray) -> BatchStep:
+        """Step every robot (an ended one stays frozen) with (n, 2) actions."""
+        if self.state is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(actions, dtype=np.float64).reshape(self.n, 2)
+        if not np.isfinite(a).all():
+            raise ValueError("actions must be finite (got NaN or inf): refusing to pass them on")
+        prev = self.state
+        s = self.state = self.sim.step(a)
+        self.t += 1
+        terms = fit.step_terms(
+            prev.pose[:, :2],
+            s.pose[:, :2],
+            a[:, 0],
+            self.t,
+            s.collided,
+            s.arrived,
+            self._goal,
+            self.maze.see_zone,
+        )
+        reward = np.zeros(self.n)
+        for k in fit.TERMS:  # summed in MazeEnv's order, so the floats are the same
+            reward = reward + terms[k]
+        self.returns += reward
+        terminated = s.done.copy()
+        truncated = (self.t >= self.max_episode_steps) & ~terminated
+        return BatchStep(s, reward, terminated, truncated)
+
+    def close(self) -> None:
+        self.sim.close()
