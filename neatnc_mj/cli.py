@@ -33,6 +33,15 @@ def _range_arg(text: str) -> float:
     return value
 
 
+def add_tensorboard_arg(s: argparse.ArgumentParser, what: str) -> None:
+    """``--tensorboard DIR``: TensorBoard event files of ``what``."""
+    s.add_argument(
+        "--tensorboard",
+        metavar="DIR",
+        help=f"write TensorBoard event files ({what}) to DIR (needs the ppo extra)",
+    )
+
+
 def add_sensing_args(s: argparse.ArgumentParser, *, cells: bool = True, radar: bool = True) -> None:
     """The sensing options shared by the commands that run a robot."""
     from neatnc_mj.border import DEFAULT_CELLS

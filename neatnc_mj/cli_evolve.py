@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from neatnc_mj.cli import UserError, add_sensing_args
+from neatnc_mj.cli import UserError, add_sensing_args, add_tensorboard_arg
 
 
 def _summary(result: dict[str, Any], out: Path) -> str:
@@ -75,6 +75,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
             workers=args.workers,
             resume=bool(args.resume),
             on_generation=on_generation,
+            tensorboard=args.tensorboard,
         )
     except EvolveError as e:
         raise UserError(str(e)) from None
@@ -119,6 +120,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--out", help="run folder (default: runs/ALGO-MAZE-sSEED)")
     s.add_argument("--config", help="your own neat-python INI instead of the shipped one")
     add_sensing_args(s)
+    add_tensorboard_arg(s, "best and mean fitness, species, arrived, collided per generation")
     s.add_argument(
         "--workers",
         type=int,

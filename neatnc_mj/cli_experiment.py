@@ -7,7 +7,7 @@ import signal
 import sys
 from pathlib import Path
 
-from neatnc_mj.cli import UserError, add_sensing_args
+from neatnc_mj.cli import UserError, add_sensing_args, add_tensorboard_arg
 
 
 def _split(text: str) -> list[str]:
@@ -70,7 +70,14 @@ def cmd_experiment(args: argparse.Namespace) -> None:
     # `kill` (SIGTERM) stops a sweep like Ctrl-C: rows so far stay, its time is logged.
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
-        jobs = plan(_split(args.mazes), _split(args.algos), args.runs, budget, args.first_seed)
+        jobs = plan(
+            _split(args.mazes),
+            _split(args.algos),
+            args.runs,
+            budget,
+            args.first_seed,
+            args.tensorboard,
+        )
         prog = run_experiment(
             jobs,
             out,
@@ -147,6 +154,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--envs", type=int, default=1, help="PPO robots per rollout (1, the paper's; see train-ppo)"
     )
     add_sensing_args(s)
+    add_tensorboard_arg(s, "every run in its own subfolder DIR/KEY")
     s.add_argument("--jobs", type=int, help="runs at once (default: every core)")
     s.add_argument("--backend", default="local", choices=["local", "ray"], help="local or ray")
     s.add_argument(

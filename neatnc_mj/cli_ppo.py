@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from neatnc_mj.cli import UserError, add_sensing_args
+from neatnc_mj.cli import UserError, add_sensing_args, add_tensorboard_arg
 
 
 def cmd_train_ppo(args: argparse.Namespace) -> None:
@@ -46,7 +46,13 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
         bars[0].update(min(done, total) - bars[0].n)
 
     try:
-        r = train_ppo(spec, out, resume=bool(args.resume), on_progress=on_progress)
+        r = train_ppo(
+            spec,
+            out,
+            resume=bool(args.resume),
+            on_progress=on_progress,
+            tensorboard=args.tensorboard,
+        )
     except PPOError as e:
         raise UserError(str(e)) from None
     finally:
@@ -91,6 +97,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "paper's; 8 or 16 train several times faster, same rollout and batch sizes)",
     )
     add_sensing_args(s)
+    add_tensorboard_arg(s, "SB3's rollout and train scalars")
     s.add_argument("--resume", metavar="RUN", help="continue the PPO run in folder RUN")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_train_ppo)

@@ -257,8 +257,10 @@ def evolve(
     workers: int | None = None,
     resume: bool = False,
     on_generation: Callable[[Progress], None] | None = None,
+    tensorboard: str | Path | None = None,
 ) -> dict[str, Any]:
-    """Run (or resume) an evolution in folder ``out`` and return its result record."""
+    """Run (or resume) an evolution in folder ``out`` and return its result record; with
+    ``tensorboard``, per-generation scalars go to event files in that folder."""
     out = Path(out)
     files = _run_files(out)
     workers = workers or os.cpu_count() or 1
@@ -309,7 +311,19 @@ def evolve(
             "done": False,
         }
         _save_checkpoint(files, spec, ckpt)
-    return _loop(spec, maze, cfg, files, ckpt, workers, on_generation)
+    writer = None
+    if tensorboard is not None:
+        from neatnc_mj.tb import TensorBoardMissing, scalar_writer
+
+        try:
+            writer = scalar_writer(tensorboard, purge_step=ckpt["generation"])
+        except TensorBoardMissing as e:
+            raise EvolveError(str(e)) from None
+    try:
+        return _loop(spec, maze, cfg, files, ckpt, workers, on_generation, writer)
+    finally:
+        if writer is not None:
+            writer.close()
 
 
 def world_rng(seed: int) -> np.random.Generator:
@@ -339,6 +353,7 @@ def _loop(
     ckpt: dict[str, Any],
     workers: int,
     on_generation: Callable[[Progress], None] | None,
+    writer: Any = None,
 ) -> dict[str, Any]:
     pop: neat.Population = ckpt["population"]
     pop.config = cfg
@@ -403,6 +418,12 @@ def _loop(
             ckpt["world"] = world.bit_generator.state
             ckpt["done"] = last
             _save_checkpoint(files, spec, ckpt)
+            if writer is not None:
+                took = time.perf_counter() - t0
+                for tag in ("best_fitness", "mean_fitness", "species", "arrived", "collided"):
+                    writer.add_scalar(f"evolve/{tag}", stats[tag], gen)
+                writer.add_scalar("evolve/agent_steps_per_s", res.agent_steps / took, gen)
+                writer.flush()
             if on_generation is not None:
                 on_generation(Progress(gen + 1, spec.generations, stats))
     finally:

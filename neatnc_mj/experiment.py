@@ -91,6 +91,8 @@ class Job:
     maze: str
     seed: int
     budget: Budget = field(default_factory=Budget)
+    tensorboard: str | None = None
+    """A folder for TensorBoard event files: the run logs to its subfolder ``KEY``."""
 
     @property
     def key(self) -> str:
@@ -111,6 +113,7 @@ def plan(
     runs: int,
     budget: Budget = Budget(),
     first_seed: int = 0,
+    tensorboard: str | None = None,
 ) -> list[Job]:
     """The grid, seed-major (every algorithm and maze of seed 0, then of seed 1, ...), so that a
     sweep stopped early still holds balanced results. Checks everything before anything runs."""
@@ -145,7 +148,8 @@ def plan(
     if len(set(algos)) != len(algos) or len(labels) != len(mazes):
         raise ExperimentError("--algos and --mazes must not repeat an entry")
     seeds = range(first_seed, first_seed + runs)
-    return [Job(a, m, s, budget) for s in seeds for m in mazes for a in algos]
+    tb = str(tensorboard) if tensorboard is not None else None
+    return [Job(a, m, s, budget, tb) for s in seeds for m in mazes for a in algos]
 
 
 # ---------------------------------------------------------------- one job
@@ -154,30 +158,31 @@ def plan(
 def run_job(job: Job, root: str) -> dict[str, Any]:
     """Run (or resume) one job in ``root/runs/KEY`` and return its row. Runs in a worker."""
     folder = Path(root) / "runs" / job.key
+    tb = str(Path(job.tensorboard) / job.key) if job.tensorboard else None
     if job.algo == "ppo":
         from neatnc_mj.ppo import PPOSpec, train_ppo
 
         if (folder / "run.json").is_file():
             _check_stored(folder, job)
-            result = train_ppo(None, folder, resume=True)
+            result = train_ppo(None, folder, resume=True, tensorboard=tb)
         else:
             shutil.rmtree(folder, ignore_errors=True)  # a start killed before run.json
             b = job.budget
             spec = PPOSpec(job.maze, b.steps, job.seed, envs=b.envs, radar_range=b.radar_range)
-            result = train_ppo(spec, folder)
+            result = train_ppo(spec, folder, tensorboard=tb)
     else:
         from neatnc_mj.evolve import RunSpec, evolve
 
         if (folder / "checkpoint.pkl").is_file():
             _check_stored(folder, job)
-            result = evolve(None, folder, workers=1, resume=True)
+            result = evolve(None, folder, workers=1, resume=True, tensorboard=tb)
         else:
             shutil.rmtree(folder, ignore_errors=True)  # a start killed before its checkpoint
             b = job.budget
             spec = RunSpec(
                 job.maze, job.algo, b.generations, b.pop, job.seed, b.cells, b.radar_range
             )
-            result = evolve(spec, folder, workers=1)
+            result = evolve(spec, folder, workers=1, tensorboard=tb)
     return make_row(job, result)
 
 

@@ -147,8 +147,10 @@ def train_ppo(
     *,
     resume: bool = False,
     on_progress: Callable[[int, int], None] | None = None,
+    tensorboard: str | Path | None = None,
 ) -> dict[str, Any]:
-    """Train (or resume) PPO in folder ``out`` and return its result record."""
+    """Train (or resume) PPO in folder ``out`` and return its result record; with
+    ``tensorboard``, SB3's logger writes its scalars there (subfolder ``ppo_0``)."""
     sb3 = _sb3()
     from stable_baselines3.common.callbacks import BaseCallback
 
@@ -196,6 +198,12 @@ def train_ppo(
 
     import torch
 
+    if tensorboard is not None:
+        try:
+            import tensorboard as _  # noqa: F401  (SB3 needs it for its TensorBoard output)
+        except ImportError:
+            raise PPOError('--tensorboard needs tensorboard: pip install -e ".[ppo]"') from None
+    tb = str(tensorboard) if tensorboard is not None else None
     torch.set_num_threads(1)  # acting on a few observations: threads cost more than they give
     if spec.envs == 1:
         env = make_env(maze, spec.observation, spec.seed, sensing=spec.sensing)
@@ -205,7 +213,7 @@ def train_ppo(
         env = MazeVecEnv(maze, spec.envs, spec.observation, **spec.sensing)
     ckpt, meta_path = out / "checkpoint.zip", out / "checkpoint.json"
     if ckpt.is_file():
-        model = sb3.PPO.load(ckpt, env=env, device="cpu")
+        model = sb3.PPO.load(ckpt, env=env, device="cpu", tensorboard_log=tb)
         meta = json.loads(meta_path.read_text())
     else:
         model = sb3.PPO(
@@ -220,6 +228,7 @@ def train_ppo(
             seed=spec.seed,
             device="cpu",
             verbose=0,
+            tensorboard_log=tb,
         )
         meta = {"timesteps": 0, "wall_time_s": 0.0, "episodes": []}
 
@@ -259,7 +268,9 @@ def train_ppo(
     cb = Checkpoint()
     remaining = spec.steps - model.num_timesteps
     if remaining > 0:
-        model.learn(total_timesteps=remaining, callback=cb, reset_num_timesteps=False)
+        model.learn(
+            total_timesteps=remaining, callback=cb, reset_num_timesteps=False, tb_log_name="ppo"
+        )
     meta["wall_time_s"] += time.perf_counter() - cb.t0
     meta["timesteps"] = int(model.num_timesteps)
     _save_atomic(model, out / "model.zip")
