@@ -156,6 +156,25 @@ class Points(BorderModel):
         return _points_border(poses, np.concatenate([walls, mv], 1), self.radius)
 
 
+def navigation_cells(
+    model: BorderModel,
+    poses: np.ndarray,
+    speeds: np.ndarray,
+    goal: np.ndarray,
+    movers: np.ndarray,
+    radius: float,
+    points: np.ndarray | None = None,
+) -> np.ndarray:
+    """(n, 21) cells: place grid, head direction and speed from ``cells.encode_batch``, the
+    border grid from ``model`` (from the fan's hit ``points`` for ``rays``)."""
+    out = cells_mod.encode_batch(poses, speeds, goal, np.zeros((len(poses), 0, 2)), radius=radius)
+    if points is not None:
+        out[:, cells_mod.BORDER] = model.border_from_points(poses, points)  # type: ignore[attr-defined]
+    else:
+        out[:, cells_mod.BORDER] = model.border(poses, movers)
+    return out
+
+
 def _points_border(poses: np.ndarray, points: np.ndarray, radius: float) -> np.ndarray:
     speeds = np.zeros(len(poses))
     return cells_mod.encode_batch(poses, speeds, poses[0, :2], points, radius=radius)[

@@ -119,9 +119,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
-    from neatnc_mj import cli_evolve, cli_experiment, cli_ppo, cli_render
+    from neatnc_mj import cli_evolve, cli_experiment, cli_ppo, cli_render, cli_view
 
-    return [cli_evolve.register, cli_ppo.register, cli_render.register, cli_experiment.register]
+    return [
+        cli_evolve.register,
+        cli_ppo.register,
+        cli_render.register,
+        cli_view.register,
+        cli_experiment.register,
+    ]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -19,7 +19,7 @@ import numpy as np
 from mujoco import rollout
 
 from neatnc_mj import cells as cells_mod
-from neatnc_mj.border import DEFAULT_CELLS, BorderModel, parse_cells
+from neatnc_mj.border import DEFAULT_CELLS, BorderModel, navigation_cells, parse_cells
 from neatnc_mj.maze import Maze
 from neatnc_mj.robot import RADAR_RANGE, RADIUS, commands, wheel_speeds
 from neatnc_mj.sensors import Radar
@@ -377,20 +377,13 @@ class Simulator:
             if self._want_radar:
                 self._radar[idx] = self.radar.readings(rays[0][3])
         if self._want_cells:
-            out = cells_mod.encode_batch(
-                poses,
-                self._speed[idx],
-                self._goal,
-                np.zeros((len(idx), 0, 2)),
-                radius=self.sensor_radius,
-            )
+            points = None
             if fan is not None:
                 _, vec, _, dist = rays[-1]
-                self._points[idx] = fan.points(poses, vec, dist)
-                out[:, cells_mod.BORDER] = self.border.border_from_points(poses, self._points[idx])
-            else:
-                out[:, cells_mod.BORDER] = self.border.border(poses, movers)
-            self._cells[idx] = out
+                points = self._points[idx] = fan.points(poses, vec, dist)
+            self._cells[idx] = navigation_cells(
+                self.border, poses, self._speed[idx], self._goal, movers, self.sensor_radius, points
+            )
 
     def state(self) -> State:
         """A copy of the current state of every agent."""

@@ -1,0 +1,255 @@
+"""``neatnc view``: a run's winner in MuJoCo's own interactive viewer.
+
+Replay (the default) re-simulates the winner's scored episode (checked against its stored
+fitness, as ``neatnc render`` does) and plays it in real time, or ``speed`` times faster, with the
+path drawn on the floor and the navigation-cell panel in a corner. Space pauses, the right and
+left arrows step one control step while paused. ``live`` runs the network in the viewer's own
+physics instead: drag the robot or a mover with the mouse (double-click, then Ctrl + right-drag)
+and the controller reacts; a dragged mover stays where it is left.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from neatnc_mj.cli import UserError
+
+KEY_SPACE, KEY_RIGHT, KEY_LEFT = 32, 262, 263
+"""GLFW key codes."""
+PATH_RGBA = np.array([1.0, 0.55, 0.1, 1.0], dtype=np.float32)
+
+
+def has_display() -> bool:
+    """Whether a window can be opened (an X or Wayland display)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def _no_display(run: str | Path) -> UserError:
+    return UserError(
+        f"no display to open the viewer on (DISPLAY is not set); for a video of the run use "
+        f"`neatnc render {run} --out best.mp4`"
+    )
+
+
+class _Keys:
+    """Pause and single steps from the viewer's key callback (its own thread)."""
+
+    def __init__(self) -> None:
+        self.paused = False
+        self.steps = 0
+
+    def __call__(self, key: int) -> None:
+        if key == KEY_SPACE:
+            self.paused = not self.paused
+        elif key == KEY_RIGHT:
+            self.steps += 1
+        elif key == KEY_LEFT:
+            self.steps -= 1
+
+
+def _draw_path(scn: mujoco.MjvScene, xy: np.ndarray) -> None:
+    """The path so far as line segments on the floor (as many as the scene can hold)."""
+    scn.ngeom = 0
+    if len(xy) < 2:
+        return
+    stride = max(1, int(np.ceil((len(xy) - 1) / max(1, scn.maxgeom - 1))))
+    pts = np.column_stack([xy[::stride], np.full(len(xy[::stride]), 0.008)])
+    eye = np.eye(3).reshape(-1)
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        if scn.ngeom >= scn.maxgeom:
+            return
+        g = scn.geoms[scn.ngeom]
+        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), eye, PATH_RGBA)
+        mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_LINE, 3.0, a, b)
+        scn.ngeom += 1
+
+
+def _grid_text(v: np.ndarray) -> list[str]:
+    """A 3 x 3 grid as text rows, ahead to the right, left on top (as seen from above)."""
+    g = (np.asarray(v) > 0.5).reshape(3, 3)  # rows: right .. left; cols: behind .. ahead
+    return [" ".join("#" if on else "." for on in g[r]) for r in (2, 1, 0)]
+
+
+def _panel(viewer: Any, cells: np.ndarray, step: int, fitness: float | None) -> None:
+    """The navigation cells as an overlay: both grids, the goal bearing, speed, step, fitness."""
+    from neatnc_mj.cells import BORDER, HEAD, PLACE, SPEED
+
+    border, place = _grid_text(cells[BORDER]), _grid_text(cells[PLACE])
+    s, c = cells[HEAD]
+    rows = [("border   place", "")]
+    rows += [(f"{b}    {p}", "") for b, p in zip(border, place, strict=True)]
+    rows += [
+        ("goal bearing", f"{np.degrees(np.arctan2(s, c)):+.0f} deg"),
+        ("speed", f"{cells[SPEED]:.2f} v_max"),
+        ("step", str(step)),
+    ]
+    if fitness is not None:
+        rows.append(("fitness", f"{fitness:.1f}"))
+    left = "\n".join(r[0] for r in rows)
+    right = "\n".join(r[1] for r in rows)
+    viewer.set_texts(
+        (mujoco.mjtFontScale.mjFONTSCALE_150, mujoco.mjtGridPos.mjGRID_TOPRIGHT, left, right)
+    )
+
+
+def _place(m: mujoco.MjModel, d: mujoco.MjData, pose: np.ndarray, movers: np.ndarray) -> None:
+    x, y, th = (float(v) for v in pose)
+    d.qpos[:3] = x, y, d.qpos[2]
+    d.qpos[3:7] = np.cos(th / 2), 0.0, 0.0, np.sin(th / 2)
+    d.qvel[:] = 0.0
+    if m.nmocap:
+        d.mocap_pos[:, :2] = np.asarray(movers).reshape(-1, 2)
+    mujoco.mj_forward(m, d)
+
+
+def view(
+    run: str | Path,
+    *,
+    speed: float = 1.0,
+    loop: bool = False,
+    live: bool = False,
+    seconds: float | None = None,
+) -> None:
+    """Open the viewer on ``run``'s winner until the window is closed (or ``seconds`` pass)."""
+    if not speed > 0:
+        raise UserError(f"--speed must be > 0, got {speed}")
+    if not has_display():
+        raise _no_display(run)
+    from neatnc_mj.cli_render import load_run, winner_trace
+    from neatnc_mj.sim import settled_state
+    from neatnc_mj.world import GROUP_MARKER, MOVER_HEIGHT, build_model
+
+    info = load_run(run)
+    m = build_model(info.maze)
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, settled_state(m, d), mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    d.mocap_pos[:, 2] = MOVER_HEIGHT / 2
+    keys = _Keys()
+    end = None if seconds is None else time.monotonic() + seconds
+    try:
+        import mujoco.viewer as mjv
+
+        viewer = mjv.launch_passive(
+            m, d, key_callback=keys, show_left_ui=False, show_right_ui=False
+        )
+    except Exception as e:  # noqa: BLE001 (GLFW cannot open a window on this display)
+        msg = f"cannot open the viewer window: {e}; try `neatnc render {run}`"
+        raise UserError(msg) from None
+    with viewer:
+        viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        viewer.cam.fixedcamid = m.camera("top").id
+        viewer.opt.geomgroup[GROUP_MARKER] = 1  # the goal and the see zone
+        if live:
+            _live(viewer, m, d, info, keys, speed, end)
+        else:
+            _replay(viewer, m, d, winner_trace(info), keys, speed, loop, end)
+
+
+def _running(viewer: Any, end: float | None) -> bool:
+    return viewer.is_running() and (end is None or time.monotonic() < end)
+
+
+def _replay(viewer, m, d, trace, keys: _Keys, speed: float, loop: bool, end) -> None:
+    poses = np.asarray(trace.poses)
+    n, i = len(poses), 0
+    while _running(viewer, end):
+        t0 = time.monotonic()
+        with viewer.lock():
+            _place(m, d, poses[i], trace.movers[i])
+            _draw_path(viewer.user_scn, poses[: i + 1, :2])
+        _panel(viewer, np.asarray(trace.cells[i]), i, trace.fitness[i])
+        viewer.sync()
+        if keys.paused:
+            i = int(np.clip(i + keys.steps, 0, n - 1))
+            keys.steps = 0
+        elif i < n - 1:
+            i += 1
+        elif loop:
+            i = 0
+        time.sleep(max(0.0, 0.1 / speed - (time.monotonic() - t0)))
+
+
+def _policy(info: Any) -> Any:
+    """obs -> (angular, linear) for the run's winner (a NEAT network or a PPO policy)."""
+    if info.spec["algo"] == "ppo":
+        from neatnc_mj.ppo import load_model, predict_actions
+
+        model = load_model(info.path)
+        return lambda obs: predict_actions(model, obs[None].astype(np.float32))[0]
+    from neatnc_mj.evolve import load_config, make_net
+
+    cfg = load_config(info.spec["algo"], info.path / "config.ini", int(info.spec["pop"]))
+    net = make_net(info.winner["genome"], cfg)
+    return lambda obs: np.asarray(net.activate(obs.tolist()), dtype=np.float64)
+
+
+def _observe(sim: Any, d: mujoco.MjData, observation: str) -> tuple[np.ndarray, np.ndarray]:
+    """The observation and the 21 cells of the robot in the viewer's data ``d`` (its movers
+    where they are, dragged or not): the simulator's sensing models on ``d``'s state."""
+    from neatnc_mj.border import navigation_cells
+    from neatnc_mj.sim import headings
+
+    pose = np.array([[d.qpos[0], d.qpos[1], float(headings(d.qpos[3:7]))]])
+    speed = np.array([np.hypot(d.qvel[0], d.qvel[1])])
+    movers = d.mocap_pos[:, :2].copy()
+    fan = getattr(sim.border, "fan", None)
+    points = None
+    if fan is not None:
+        vec, pnt, dist = fan.prepare(pose)
+        fan.cast_one(d, pnt[0], vec[0], dist[0])
+        points = fan.points(pose, vec, dist)
+    cells = navigation_cells(sim.border, pose, speed, sim._goal, movers, sim.sensor_radius, points)
+    if observation == "cells":
+        return cells[0], cells[0]
+    vec, pnt, dist = sim.radar.prepare(pose)
+    sim.radar.cast_one(d, pnt[0], vec[0], dist[0])
+    return sim.radar.readings(dist)[0], cells[0]
+
+
+def _live(viewer, m, d, info: Any, keys: _Keys, speed: float, end) -> None:
+    from neatnc_mj.evolve import ALGOS
+    from neatnc_mj.robot import commands, wheel_speeds
+    from neatnc_mj.sim import Simulator
+    from neatnc_mj.world import ROBOT_PREFIX
+
+    observation = info.spec.get("observation") or ALGOS[info.spec["algo"]].observation
+    sim = Simulator(info.maze, 1, cells=info.spec["cells"], radar_range=info.spec["radar_range"])
+    sim.reset(seed=int(info.spec["seed"]))
+    act = _policy(info)
+    hit = int(m.sensor_adr[m.sensor(ROBOT_PREFIX + "hit").id])
+    dragged: set[int] = set()
+    body_of = {int(m.body_mocapid[b]): b for b in range(m.nbody) if m.body_mocapid[b] >= 0}
+    path = [d.qpos[:2].copy()]
+    step = 0
+    while _running(viewer, end):
+        t0 = time.monotonic()
+        if not keys.paused or keys.steps > 0:
+            keys.steps = max(0, keys.steps - 1)
+            with viewer.lock():
+                if viewer.perturb.active:
+                    dragged |= {k for k, b in body_of.items() if b == viewer.perturb.select}
+                sim._phase = sim._phase + sim._mv[:, 5]
+                movers = sim.mover_positions()
+                for k in range(m.nmocap):
+                    if k not in dragged:
+                        d.mocap_pos[k, :2] = movers[k]
+                mujoco.mj_forward(m, d)
+                obs, cells = _observe(sim, d, observation)
+                if d.sensordata[hit] > 0:  # touching a wall or mover: stop until dragged free
+                    d.ctrl[:2] = 0.0
+                else:
+                    v, w = commands(np.clip(np.nan_to_num(act(obs)), -1, 1)[None])
+                    d.ctrl[:2] = np.concatenate(wheel_speeds(v, w))
+                mujoco.mj_step(m, d, nstep=sim.substeps)
+                path.append(d.qpos[:2].copy())
+                _draw_path(viewer.user_scn, np.array(path))
+            step += 1
+            _panel(viewer, cells, step, None)
+        viewer.sync()
+        time.sleep(max(0.0, 0.1 / speed - (time.monotonic() - t0)))
