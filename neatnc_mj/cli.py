@@ -42,7 +42,9 @@ def add_tensorboard_arg(s: argparse.ArgumentParser, what: str) -> None:
     )
 
 
-def add_sensing_args(s: argparse.ArgumentParser, *, cells: bool = True, radar: bool = True) -> None:
+def add_sensing_args(
+    s: argparse.ArgumentParser, *, cells: bool = True, radar: bool = True, motion: bool = True
+) -> None:
     """The sensing options shared by the commands that run a robot."""
     from neatnc_mj.border import DEFAULT_CELLS
 
@@ -53,6 +55,14 @@ def add_sensing_args(s: argparse.ArgumentParser, *, cells: bool = True, radar: b
             default=DEFAULT_CELLS,
             help=f"border-cell model (NEAT-NC's input): spine, geometry, paper or rays, with "
             f"options as MODEL:key=value (default {DEFAULT_CELLS}; see README)",
+        )
+    if motion:
+        s.add_argument(
+            "--motion",
+            choices=["physics", "kinematic"],
+            default="physics",
+            help="physics (MuJoCo, the default) or kinematic: the paper's 2D kinematics written "
+            "into the robot's pose, a study factor (evolution only)",
         )
     if radar:
         s.add_argument(

@@ -44,6 +44,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
             args.seed,
             cells=args.cells,
             radar_range=args.radar_range,
+            motion=args.motion,
         )
         out = Path(args.out or f"runs/{args.algo}-{Path(str(args.maze)).stem}-s{args.seed}")
     bars: list[tqdm] = []

@@ -66,7 +66,15 @@ def cmd_experiment(args: argparse.Namespace) -> None:
         )
         bar.refresh()
 
-    budget = Budget(args.generations, args.pop, args.steps, args.envs, args.cells, args.radar_range)
+    budget = Budget(
+        args.generations,
+        args.pop,
+        args.steps,
+        args.envs,
+        args.cells,
+        args.radar_range,
+        args.motion,
+    )
     # `kill` (SIGTERM) stops a sweep like Ctrl-C: rows so far stay, its time is logged.
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:

@@ -96,7 +96,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="robots gathering each rollout, stepped together in one simulator (default 1, the "
         "paper's; 8 or 16 train several times faster, same rollout and batch sizes)",
     )
-    add_sensing_args(s)
+    add_sensing_args(s, motion=False)
     add_tensorboard_arg(s, "SB3's rollout and train scalars")
     s.add_argument("--resume", metavar="RUN", help="continue the PPO run in folder RUN")
     s.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -95,6 +95,11 @@ def _sensing(spec: dict[str, Any]) -> dict[str, Any]:
     return {"cells": spec["cells"], "radar_range": float(spec["radar_range"])}
 
 
+def _options(spec: dict[str, Any]) -> dict[str, Any]:
+    """The simulator options an evolution run was made with (its sensing and ``motion``)."""
+    return {**_sensing(spec), "motion": spec.get("motion", "physics")}
+
+
 def winner_trace(info: RunInfo) -> Trace:
     """Re-simulate a run's winner with its movers; its trace, checked against its fitness."""
     from neatnc_mj.episode import Trace
@@ -128,7 +133,7 @@ def winner_trace(info: RunInfo) -> Trace:
         [w["genome"]],
         np.asarray(w["phases"], dtype=np.float64),
         record=[0],
-        sensing=_sensing(info.spec),
+        options=_options(info.spec),
     )
     got, want = float(res.fitness[0]), float(w["fitness"])
     if not abs(got - want) <= FITNESS_TOL:
@@ -175,7 +180,7 @@ def population_traces(info: RunInfo) -> list[Trace]:
         genomes,
         phases,
         record=range(n),
-        sensing=_sensing(info.spec),
+        options=_options(info.spec),
     )
     for i, g in enumerate(genomes):
         stored = getattr(g, "fitness", None)

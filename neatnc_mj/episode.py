@@ -143,9 +143,10 @@ def evaluate(
     record: Sequence[int] = (),
     cells: str = DEFAULT_CELLS,
     radar_range: float = RADAR_RANGE,
+    motion: str = "physics",
 ) -> EpisodeResult:
-    """One episode of ``policies`` in a fresh simulator of ``maze`` (sensing models as
-    ``Simulator``'s ``cells`` and ``radar_range``)."""
-    sensing = {"cells": cells, "radar_range": radar_range}
-    with Simulator(maze, len(policies), observe=(observation,), **sensing) as sim:
+    """One episode of ``policies`` in a fresh simulator of ``maze`` (``cells``,
+    ``radar_range`` and ``motion`` as ``Simulator``'s)."""
+    options = {"cells": cells, "radar_range": radar_range, "motion": motion}
+    with Simulator(maze, len(policies), observe=(observation,), **options) as sim:
         return run_episode(sim, policies, observation, phases, max_steps=max_steps, record=record)

@@ -33,6 +33,7 @@ from neatnc_mj.episode import EpisodeResult, evaluate
 from neatnc_mj.io import new_run_folder, write_atomic, write_json, write_pickle
 from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
+from neatnc_mj.sim import MOTIONS
 
 
 class EvolveError(ValueError):
@@ -125,13 +126,13 @@ def evaluate_genomes(
     genomes: Sequence[Any],
     phases: np.ndarray,
     record: Sequence[int] = (),
-    sensing: dict[str, Any] | None = None,
+    options: dict[str, Any] | None = None,
 ) -> EpisodeResult:
     """One episode of ``genomes`` in ``maze`` (runs in a worker process or in-process);
-    ``sensing``: ``cells`` and ``radar_range`` (``RunSpec.sensing``)."""
+    ``options``: the simulator's ``cells``, ``radar_range`` and ``motion`` (``RunSpec.options``)."""
     cfg = _worker_config(algo, config_path)
     nets = [make_net(g, cfg) for g in genomes]
-    return evaluate(maze, nets, ALGOS[algo].observation, phases, record=record, **(sensing or {}))
+    return evaluate(maze, nets, ALGOS[algo].observation, phases, record=record, **(options or {}))
 
 
 def _eval_task(args: tuple) -> EpisodeResult:
@@ -161,12 +162,12 @@ class Evaluator:
         algo: str,
         config_path: str,
         workers: int = 1,
-        sensing: dict[str, Any] | None = None,
+        options: dict[str, Any] | None = None,
     ) -> None:
         if workers < 1:
             raise EvolveError(f"--workers must be at least 1, got {workers}")
         self.maze, self.algo, self.config_path, self.workers = maze, algo, config_path, workers
-        self.sensing = sensing or {}
+        self.options = options or {}
         self._pool = mp.get_context("spawn").Pool(workers) if workers > 1 else None
 
     def __call__(self, genomes: Sequence[Any], phases: np.ndarray) -> EpisodeResult:
@@ -179,7 +180,7 @@ class Evaluator:
                 [genomes[i] for i in c],
                 phases,
                 (),
-                self.sensing,
+                self.options,
             )
             for c in chunks
         ]
@@ -210,11 +211,13 @@ class RunSpec:
     """The border-cell model (``neatnc_mj.border``); NEAT-NC's input."""
     radar_range: float = RADAR_RANGE
     """Range (m) of the radar, vanilla NEAT's input."""
+    motion: str = "physics"
+    """``physics`` (MuJoCo), or ``kinematic``: the paper's 2D kinematics (a study factor)."""
 
     @property
-    def sensing(self) -> dict[str, Any]:
-        """The simulator's sensing options of this run."""
-        return {"cells": self.cells, "radar_range": self.radar_range}
+    def options(self) -> dict[str, Any]:
+        """The simulator's options of this run."""
+        return {"cells": self.cells, "radar_range": self.radar_range, "motion": self.motion}
 
 
 def spec_from_json(stored: dict[str, Any]) -> RunSpec:
@@ -285,6 +288,8 @@ def evolve(
             raise EvolveError(f"--cells: {e}") from None
         if not spec.radar_range > 0:
             raise EvolveError(f"--radar-range must be > 0 (m), got {spec.radar_range}")
+        if spec.motion not in MOTIONS:
+            raise EvolveError(f"--motion must be one of {', '.join(MOTIONS)}, got {spec.motion!r}")
         maze = resolve_maze(spec.maze)
         cfg = load_config(spec.algo, config, spec.pop)  # check before touching the disk
         problem = new_run_folder(out)
@@ -360,7 +365,7 @@ def _loop(
     random.setstate(ckpt["random"])
     world = np.random.default_rng()
     world.bit_generator.state = ckpt["world"]
-    evaluator = Evaluator(maze, spec.algo, str(files["config.ini"]), workers, spec.sensing)
+    evaluator = Evaluator(maze, spec.algo, str(files["config.ini"]), workers, spec.options)
     if on_generation is not None:
         on_generation(Progress(ckpt["generation"], spec.generations, ckpt.get("last")))
     try:
@@ -456,6 +461,7 @@ def _finish(
         "pop": cfg.pop_size,
         "cells": spec.cells,
         "radar_range": spec.radar_range,
+        "motion": spec.motion,
         # the winner: the best genome ever, in its own episode (the movers it was scored with)
         "best_fitness": best["fitness"],
         "path_length": best["path_length"],
@@ -491,6 +497,6 @@ def replay(run: str | Path) -> dict[str, Any]:
         str(files["config.ini"]),
         [winner["genome"]],
         np.array(winner["phases"]),
-        sensing=spec.sensing,
+        options=spec.options,
     )
     return {"generation": winner["generation"], **res.summary(0)}

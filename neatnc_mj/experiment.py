@@ -69,18 +69,21 @@ class Budget:
     """NEAT-NC's border-cell model (``neatnc_mj.border``)."""
     radar_range: float = RADAR_RANGE
     """The radar's range (m), the input of NEAT and PPO."""
+    motion: str = "physics"
+    """How NEAT robots move (``physics`` or the paper's ``kinematic``, a study factor)."""
 
     def of(self, algo: str) -> dict[str, Any]:
         """The part of the budget that ``algo`` uses (its sensing model included)."""
         if algo == "ppo":
             return {"steps": self.steps, "envs": self.envs, "radar_range": self.radar_range}
+        out: dict[str, Any] = {"generations": self.generations, "pop": self.pop}
         if algo == "neat":
-            return {
-                "generations": self.generations,
-                "pop": self.pop,
-                "radar_range": self.radar_range,
-            }
-        return {"generations": self.generations, "pop": self.pop, "cells": self.cells}
+            out["radar_range"] = self.radar_range
+        else:
+            out["cells"] = self.cells
+        if self.motion != "physics":  # recorded only where it differs, so older folders match
+            out["motion"] = self.motion
+        return out
 
 
 @dataclass(frozen=True)
@@ -180,7 +183,7 @@ def run_job(job: Job, root: str) -> dict[str, Any]:
             shutil.rmtree(folder, ignore_errors=True)  # a start killed before its checkpoint
             b = job.budget
             spec = RunSpec(
-                job.maze, job.algo, b.generations, b.pop, job.seed, b.cells, b.radar_range
+                job.maze, job.algo, b.generations, b.pop, job.seed, b.cells, b.radar_range, b.motion
             )
             result = evolve(spec, folder, workers=1, tensorboard=tb)
     return make_row(job, result)

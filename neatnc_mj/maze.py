@@ -215,14 +215,15 @@ def validate(m: Maze) -> None:
             raise MazeError(f"{where}: movers[{i}] ranges must be >= 0, got {mv}")
         if not math.isfinite(mv.speed):
             raise MazeError(f"{where}: movers[{i}].speed must be a finite number")
-        # the mover's path (every phase) must keep clear of the robot on its start
+        # a mover that covers the start at every phase makes every robot collide at step 0
         phi = np.linspace(0.0, 2 * np.pi, 721)
         gap = np.hypot(mv.cx + np.sin(phi) * mv.range_x - sx, mv.cy + np.cos(phi) * mv.range_y - sy)
-        if gap.min() < mv.radius + ROBOT_RADIUS:
+        if gap.max() < mv.radius + ROBOT_RADIUS:
             raise MazeError(
-                f"{where}: movers[{i}] passes over the start ({sx}, {sy}): its path comes within "
-                f"{gap.min():.3f} m of it, less than its radius plus the robot's "
-                f"({mv.radius + ROBOT_RADIUS:.2f} m); move the start or the mover"
+                f"{where}: movers[{i}] covers the start ({sx}, {sy}) at every phase (its centre "
+                f"stays within {gap.max():.3f} m of it, less than its radius plus the robot's "
+                f"{mv.radius + ROBOT_RADIUS:.2f} m): every robot would collide at once; move the "
+                "start or the mover"
             )
 
 

@@ -21,7 +21,7 @@ from mujoco import rollout
 from neatnc_mj import cells as cells_mod
 from neatnc_mj.border import DEFAULT_CELLS, BorderModel, navigation_cells, parse_cells
 from neatnc_mj.maze import Maze
-from neatnc_mj.robot import RADAR_RANGE, RADIUS, commands, wheel_speeds
+from neatnc_mj.robot import OMEGA_MAX, RADAR_RANGE, RADIUS, commands, wheel_speeds
 from neatnc_mj.sensors import Radar
 from neatnc_mj.world import CONTROL_DT, MOVER_HEIGHT, ROBOT_PREFIX, TIMESTEP, build_model
 
@@ -59,6 +59,9 @@ class State:
         return self.collided | self.arrived
 
 
+MOTIONS = ("physics", "kinematic")
+"""How the robot moves: MuJoCo physics (wheels, motors, contacts), or the paper's 2D kinematics
+written into the robot's pose (a study factor: everything else, sensing included, unchanged)."""
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 TOUCH_SLACK = 0.005
 """Slack (m) of the broadphase that decides which agents get a final-state contact check."""
@@ -107,6 +110,7 @@ class Simulator:
         timestep: float = TIMESTEP,
         threads: int = 1,
         observe: tuple[str, ...] = ("cells", "radar"),
+        motion: str = "physics",
     ) -> None:
         if n_agents < 1:
             raise ValueError(f"n_agents must be >= 1, got {n_agents}")
@@ -128,6 +132,9 @@ class Simulator:
         self.rng = np.random.default_rng(seed)
         if not radar_range > 0:
             raise ValueError(f"radar_range must be > 0 (m), got {radar_range}")
+        if motion not in MOTIONS:
+            raise ValueError(f"motion must be one of {', '.join(MOTIONS)}, got {motion!r}")
+        self.motion = motion
         self.model = m = build_model(maze, timestep=timestep)
         self.border = parse_cells(cells) if isinstance(cells, str) else cells
         self.cells = self.border.spec()
@@ -163,6 +170,8 @@ class Simulator:
         self._arrived = np.zeros(n, dtype=bool)
         self._cells = np.zeros((n, cells_mod.N_CELLS))
         self._radar = np.ones((n, 8))
+        self._kin_v = np.zeros(n)
+        """(n,) speed (m/s) of the ``kinematic`` motion's first-order lag."""
         fan = getattr(self.border, "fan", None)
         self._points = np.full((n, fan.n_rays if fan else 0, 2), np.nan)
         """(n, K, 2) the ray fan's hit points (the ``rays`` model), NaN for no hit."""
@@ -208,6 +217,7 @@ class Simulator:
             if self._phase.shape != (nm,):
                 raise ValueError(f"phases must hold {nm} values (one per mover), got {phases!r}")
         self._own = None
+        self._kin_v[:] = 0.0
         self._state[:] = self._state0
         self.t = 0
         self._path[:] = 0.0
@@ -226,6 +236,8 @@ class Simulator:
         k, nm = self.substeps, len(self._phase)
         running = np.flatnonzero(~(self._collided | self._arrived))
         r = len(running)
+        if self.motion == "kinematic":
+            return self._step_kinematic(a, running)
         if r:
             ctrl = self._ctrl[:r]
             # movers glide along their formula during the step and end exactly on it
@@ -281,6 +293,38 @@ class Simulator:
             elif f > 0:
                 self._state[i] = states[j, f - 1]
             self._collided[i] = f < k
+        return self._finish_step(running, prev)
+
+    def _step_kinematic(self, a: np.ndarray, running: np.ndarray) -> State:
+        """The paper's 2D kinematics instead of physics (``motion="kinematic"``, for the
+        fidelity study): heading += 0.12 clip(out0); v <- 0.9 v + 0.1 target; a move of v along
+        the new heading per 0.1 s step; the pose is written into the robot's state, and a
+        chassis contact in the final state is a collision."""
+        if len(self._phase):
+            self._phase = self._phase + self._mv[:, 5]
+            if self._own is not None:
+                self._own += self._mv[:, 5]
+        self.t += 1
+        if not len(running):
+            return self.state()
+        prev = self._pose[running, :2].copy()
+        target, _ = commands(a[running])
+        th = self._pose[running, 2] + OMEGA_MAX * CONTROL_DT * np.clip(a[running, 0], -1.0, 1.0)
+        v = self._kin_v[running] = 0.9 * self._kin_v[running] + 0.1 * target
+        c, s = np.cos(th), np.sin(th)
+        st = self._state[running]
+        q, qv = self._qpos, self._qvel
+        st[:, 0] += CONTROL_DT
+        st[:, q] += c * v * CONTROL_DT
+        st[:, q + 1] += s * v * CONTROL_DT
+        st[:, q + 3 : q + 7] = np.column_stack([np.cos(th / 2), 0 * th, 0 * th, np.sin(th / 2)])
+        st[:, qv : qv + self.model.nv] = 0.0
+        st[:, qv], st[:, qv + 1] = c * v, s * v
+        self._state[running] = st
+        return self._finish_step(running, prev)
+
+    def _finish_step(self, running: np.ndarray, prev: np.ndarray) -> State:
+        """Sense the agents that ran, add their path, and mark leaving the arena and arriving."""
         self._sense(running, self._collided[running])
         self._path[running] += 100.0 * np.hypot(*(self._pose[running, :2] - prev).T)
         x, y = self._pose[running, 0], self._pose[running, 1]
@@ -300,6 +344,7 @@ class Simulator:
             self._own = np.tile(self._phase, (self.n_agents, 1))
             self._mocap_own = np.full((self.n_agents, self.substeps, nm, 3), MOVER_HEIGHT / 2)
         self._own[idx] = ph
+        self._kin_v[idx] = 0.0
         self._state[idx] = self._state0
         self._path[idx] = 0.0
         self._collided[idx] = False

@@ -158,9 +158,9 @@ BAD = [
     ("goal radius", _mod(goal_radius=0), "goal_radius must be positive"),
     ("nan", _mod(goal=[float("nan"), 1.0]), "finite"),
     (
-        "start in a mover's path",
-        _mod(**{"movers.0.cx": 1.5, "movers.0.cy": 5.1}),
-        r"movers\[0\] passes over the start",
+        "start in a mover",
+        _mod(**{"movers.0.cx": 0.9, "movers.0.cy": 5.0, "movers.0.range_x": 0.05}),
+        r"movers\[0\] covers the start",
     ),
 ]
 

@@ -260,3 +260,31 @@ def test_touch_broadphase_never_misses_a_mujoco_contact(maze_name: str) -> None:
         flagged += may
         assert may or not touch, f"contact at ({x:.3f}, {y:.3f}) missed by the broadphase"
     assert found > 100 and flagged < 1500  # both cases occur
+
+
+def test_kinematic_motion_is_the_papers_toy_step_for_step() -> None:
+    """``motion="kinematic"``: heading += 0.12 clip(out0); v <- 0.9 v + 0.1 target (0.3 m/s x
+    clip((out1 + 1) / 2)); a move of v x 0.1 s along the new heading (the authors' Agent.move)."""
+    sim = Simulator(arena(start=(1.0, 2.0, 0.0)), 1, seed=0, motion="kinematic")
+    (x, y, th), v = sim.reset().pose[0], 0.0  # the settled start (within a micron of the maze's)
+    rng = np.random.default_rng(2)
+    for _ in range(40):
+        a = rng.uniform(-1, 1, 2)
+        s = sim.step(a[None])
+        th += 0.12 * np.clip(a[0], -1, 1)
+        v = 0.9 * v + 0.1 * 3.0 * np.clip((a[1] + 1) / 2, 0, 1) / 10
+        x, y = x + np.cos(th) * v * 0.1, y + np.sin(th) * v * 0.1
+        np.testing.assert_allclose(s.pose[0, :2], [x, y], atol=1e-12)
+        assert np.cos(s.pose[0, 2] - th) == pytest.approx(1.0, abs=1e-12)
+        assert s.speed[0] == pytest.approx(v, abs=1e-12)
+    # driving straight at the right wall (inner face x = 5.9) ends in a collision at its face
+    sim = Simulator(arena(start=(5.0, 2.0, 0.0)), 1, seed=0, motion="kinematic")
+    sim.reset()
+    for _ in range(200):
+        s = sim.step(np.array([[0.0, 1.0]]))
+        if s.collided[0]:
+            break
+    # the first pose (steps of at most 3 cm) where the chassis overlaps the wall
+    assert s.collided[0] and 5.9 - 0.1 < s.pose[0, 0] <= 5.9 - 0.1 + 0.03
+    with pytest.raises(ValueError, match="motion"):
+        Simulator(arena(), 1, motion="teleport")
