@@ -236,3 +236,14 @@ def parse_cells(text: str) -> BorderModel:
 def canonical_cells(text: str) -> str:
     """The canonical spelling of a ``cells`` option (checked)."""
     return parse_cells(text).spec()
+
+
+def check_sensing(cells: str, radar_range: float) -> str:
+    """Check a run's sensing options; the canonical ``cells`` (ValueError naming the option)."""
+    try:
+        canonical = canonical_cells(cells)
+    except ValueError as e:
+        raise ValueError(f"--cells: {e}") from None
+    if not radar_range > 0:
+        raise ValueError(f"--radar-range must be > 0 (m), got {radar_range}")
+    return canonical

@@ -28,7 +28,7 @@ import neat
 import numpy as np
 
 from neatnc_mj import __version__
-from neatnc_mj.border import DEFAULT_CELLS, canonical_cells
+from neatnc_mj.border import DEFAULT_CELLS, check_sensing
 from neatnc_mj.episode import EpisodeResult, evaluate
 from neatnc_mj.io import new_run_folder, write_atomic, write_json, write_pickle
 from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
@@ -283,11 +283,9 @@ def evolve(
         if spec.generations < 1:
             raise EvolveError(f"--generations must be at least 1, got {spec.generations}")
         try:
-            spec = replace(spec, cells=canonical_cells(spec.cells))
+            spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
         except ValueError as e:
-            raise EvolveError(f"--cells: {e}") from None
-        if not spec.radar_range > 0:
-            raise EvolveError(f"--radar-range must be > 0 (m), got {spec.radar_range}")
+            raise EvolveError(str(e)) from None
         if spec.motion not in MOTIONS:
             raise EvolveError(f"--motion must be one of {', '.join(MOTIONS)}, got {spec.motion!r}")
         maze = resolve_maze(spec.maze)

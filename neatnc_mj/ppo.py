@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from neatnc_mj.border import DEFAULT_CELLS, canonical_cells
+from neatnc_mj.border import DEFAULT_CELLS, check_sensing
 from neatnc_mj.episode import Trace
 from neatnc_mj.io import atomic_path, new_run_folder, write_json
 from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
@@ -184,11 +184,9 @@ def train_ppo(
         if spec.observation not in ("radar", "cells"):
             raise PPOError(f"--observation must be radar or cells, got {spec.observation!r}")
         try:
-            spec = replace(spec, cells=canonical_cells(spec.cells))
+            spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
         except ValueError as e:
-            raise PPOError(f"--cells: {e}") from None
-        if not spec.radar_range > 0:
-            raise PPOError(f"--radar-range must be > 0 (m), got {spec.radar_range}")
+            raise PPOError(str(e)) from None
         maze = resolve_maze(spec.maze)
         problem = new_run_folder(out)
         if problem:
