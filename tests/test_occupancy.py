@@ -254,3 +254,24 @@ def test_a_maze_without_obstacles_in_range_fires_nothing() -> None:
     )
     for name in ("spine", "geometry", "paper", "rays"):
         assert Simulator(maze, 1, cells=name).reset().cells[0, cells.BORDER].sum() == 0, name
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["evolve", "--cells", "lidar"],
+        ["evolve", "--cells", "rays:n=0"],
+        ["experiment", "--cells", "geometry:walls=round"],
+        ["train-ppo", "--radar-range", "-1"],
+        ["evolve", "--motion", "teleport"],
+    ],
+)
+def test_bad_sensing_options_on_the_command_line(argv, tmp_path, capsys) -> None:
+    from neatnc_mj.cli import main
+
+    with pytest.raises(SystemExit) as e:
+        main([*argv, "--out", str(tmp_path / "out")])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "error: argument --" in err[-1]
+    assert not (tmp_path / "out").exists()
