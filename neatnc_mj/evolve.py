@@ -388,16 +388,25 @@ def _loop(
                     **{k: v for k, v in res.summary(best_i).items() if k != "fitness"},
                 }
             ckpt["agent_steps"] += res.agent_steps
-            solved = best.fitness >= cfg.fitness_threshold
+            # neat-python's termination: fitness_criterion over the population vs the threshold
+            solved = (
+                not cfg.no_fitness_termination
+                and pop.fitness_criterion(g.fitness for _, g in items) >= cfg.fitness_threshold
+            )
             last = solved or gen + 1 >= spec.generations
             if not last:
                 pop.population = pop.reproduction.reproduce(
                     cfg, pop.species, cfg.pop_size, pop.generation
                 )
                 if not pop.species.species:
-                    raise EvolveError(
-                        f"complete extinction at generation {gen}: raise max_stagnation or "
-                        "set reset_on_extinction = True in the config"
+                    if not cfg.reset_on_extinction:
+                        raise EvolveError(
+                            f"complete extinction at generation {gen}: raise max_stagnation or "
+                            "set reset_on_extinction = True in the config"
+                        )
+                    # as neat-python does: a new random population
+                    pop.population = pop.reproduction.create_new(
+                        cfg.genome_type, cfg.genome_config, cfg.pop_size
                     )
                 pop.species.speciate(cfg, pop.population, pop.generation)
                 pop.generation += 1
@@ -420,6 +429,7 @@ def _loop(
             ckpt["random"] = random.getstate()
             ckpt["world"] = world.bit_generator.state
             ckpt["done"] = last
+            ckpt["solved"] = solved
             _save_checkpoint(files, spec, ckpt)
             if writer is not None:
                 took = time.perf_counter() - t0
@@ -471,7 +481,7 @@ def _finish(
         "wall_time_s": ckpt["wall_time_s"],
         "generations": ckpt["generation"],
         "agent_steps": ckpt["agent_steps"],
-        "solved": best["fitness"] >= cfg.fitness_threshold,
+        "solved": ckpt.get("solved", best["fitness"] >= cfg.fitness_threshold),
         "versions": versions(),
     }
     write_json(files["result.json"], result)

@@ -154,3 +154,51 @@ def test_recorded_phases_are_the_seeded_ones(tmp_path: Path) -> None:
     stats = json.loads((tmp_path / "r" / "stats.json").read_text())
     for s in stats:
         assert s["phases"] == generation_phases(9, 2, s["generation"]).tolist()
+
+
+def _config_with(tmp_path: Path, **values: str) -> Path:
+    """The shipped NEAT-NC config with some [NEAT] / [DefaultStagnation] values replaced."""
+    import re
+
+    from neatnc_mj.evolve import default_config_path
+
+    text = default_config_path("neat-nc").read_text()
+    for key, value in values.items():
+        text, n = re.subn(rf"(?m)^{key}\s*=.*$", f"{key} = {value}", text)
+        assert n == 1, key
+    path = tmp_path / "cfg.ini"
+    path.write_text(text)
+    return path
+
+
+def test_fitness_criterion_and_no_fitness_termination_mean_what_neat_python_says(tmp_path):
+    spec = RunSpec("smaze", "neat-nc", generations=3, pop=6, seed=1)
+    # no_fitness_termination: a threshold every genome passes, and the run goes to its budget
+    cfg = _config_with(tmp_path, fitness_threshold="-1000", no_fitness_termination="True")
+    r = evolve(spec, tmp_path / "none", config=cfg, workers=1)
+    assert r["generations"] == 3 and not r["solved"]
+    g0 = json.loads((tmp_path / "none" / "stats.json").read_text())[0]
+    assert g0["best_fitness"] > g0["mean_fitness"]
+    # a threshold between generation 0's mean and best: max stops there, mean does not (the
+    # same seed evolves the same generation 0 whatever the criterion)
+    between = str((g0["best_fitness"] + g0["mean_fitness"]) / 2)
+    cfg = _config_with(tmp_path, fitness_threshold=between, fitness_criterion="max")
+    r = evolve(spec, tmp_path / "max", config=cfg, workers=1)
+    assert r["generations"] == 1 and r["solved"]
+    cfg = _config_with(tmp_path, fitness_threshold=between, fitness_criterion="mean")
+    r = evolve(spec, tmp_path / "mean", config=cfg, workers=1)
+    m0 = json.loads((tmp_path / "mean" / "stats.json").read_text())[0]
+    assert (m0["best_fitness"], m0["mean_fitness"]) == (g0["best_fitness"], g0["mean_fitness"])
+    assert r["generations"] > 1
+
+
+def test_reset_on_extinction_means_what_neat_python_says(tmp_path):
+    spec = RunSpec("smaze", "neat-nc", generations=4, pop=6, seed=2)
+    # every species stagnant after one generation and none protected: complete extinction
+    extinct = {"max_stagnation": "1", "species_elitism": "0"}
+    cfg = _config_with(tmp_path, reset_on_extinction="False", **extinct)
+    with pytest.raises(EvolveError, match="complete extinction"):
+        evolve(spec, tmp_path / "dies", config=cfg, workers=1)
+    cfg = _config_with(tmp_path, reset_on_extinction="True", **extinct)
+    r = evolve(spec, tmp_path / "reset", config=cfg, workers=1)
+    assert r["generations"] == 4
