@@ -270,14 +270,12 @@ def evolve(
     if resume:
         if not files["run.json"].is_file():
             raise EvolveError(f"{out} holds no run to resume (no run.json)")
-        import json
-
-        stored = json.loads(files["run.json"].read_text())
-        spec = spec_from_json(stored)
-        maze = maze_from_dict(json.loads(files["maze.json"].read_text()), str(files["maze.json"]))
+        spec, maze = _read_run(out)
         if files["result.json"].is_file():
-            return json.loads(files["result.json"].read_text())
-        ckpt = pickle.loads(files["checkpoint.pkl"].read_bytes())
+            return _read(files["result.json"], "json")
+        ckpt = _read(files["checkpoint.pkl"], "pickle")
+        if not isinstance(ckpt, dict) or not {"population", "generation", "world"} <= set(ckpt):
+            raise EvolveError(f"{files['checkpoint.pkl']} is not a checkpoint of this program")
     else:
         assert spec is not None
         if spec.generations < 1:
@@ -488,17 +486,40 @@ def _finish(
     return result
 
 
-def replay(run: str | Path) -> dict[str, Any]:
-    """Re-run a finished run's winner in its world, with the movers it was scored with."""
+def _read(path: Path, kind: str) -> Any:
+    """A run file's content (``json`` or ``pickle``: a checkpoint is trusted input, the user's
+    own), or an ``EvolveError`` that names the file when it is missing, truncated or corrupt."""
     import json
 
+    try:
+        data = path.read_bytes()
+        return json.loads(data) if kind == "json" else pickle.loads(data)
+    except FileNotFoundError:
+        raise EvolveError(f"{path} is missing: the run folder is incomplete") from None
+    except Exception as e:  # noqa: BLE001 (unpickling raises anything at all)
+        why = " ".join(str(e).split()) or type(e).__name__
+        raise EvolveError(f"{path} is unreadable (truncated or corrupt: {why})") from None
+
+
+def _read_run(out: Path) -> tuple[RunSpec, Maze]:
+    """The spec and the maze of the run in folder ``out``."""
+    files = _run_files(out)
+    stored = _read(files["run.json"], "json")
+    try:
+        spec = spec_from_json(stored)
+    except (KeyError, TypeError) as e:
+        raise EvolveError(f"{files['run.json']} does not describe a run ({e})") from None
+    return spec, maze_from_dict(_read(files["maze.json"], "json"), str(files["maze.json"]))
+
+
+def replay(run: str | Path) -> dict[str, Any]:
+    """Re-run a finished run's winner in its world, with the movers it was scored with."""
     out = Path(run)
     files = _run_files(out)
     if not (out / "winner.pkl").is_file() or not files["run.json"].is_file():
         raise EvolveError(f"{out} is not a finished run (no winner.pkl / run.json)")
-    spec = spec_from_json(json.loads(files["run.json"].read_text()))
-    maze = maze_from_dict(json.loads(files["maze.json"].read_text()), str(files["maze.json"]))
-    winner = pickle.loads((out / "winner.pkl").read_bytes())
+    spec, maze = _read_run(out)
+    winner = _read(out / "winner.pkl", "pickle")
     res = evaluate_genomes(
         maze,
         spec.algo,

@@ -202,3 +202,31 @@ def test_reset_on_extinction_means_what_neat_python_says(tmp_path):
     cfg = _config_with(tmp_path, reset_on_extinction="True", **extinct)
     r = evolve(spec, tmp_path / "reset", config=cfg, workers=1)
     assert r["generations"] == 4
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "message"),
+    [
+        ("checkpoint.pkl", b"\x80\x04garbage", "checkpoint.pkl is unreadable"),
+        ("checkpoint.pkl", None, "checkpoint.pkl is unreadable"),  # truncated to half
+        ("run.json", b'{"spec": {"maze": "smaze", ', "run.json is unreadable"),
+        ("run.json", b'{"nothing": 1}', "run.json does not describe a run"),
+        ("maze.json", b"", "maze.json is unreadable"),
+    ],
+)
+def test_a_corrupt_run_file_is_one_clear_line(tmp_path, capsys, name, content, message):
+    from neatnc_mj.cli import main
+
+    out = tmp_path / "r"
+
+    def stop(p: Progress) -> None:
+        if p.generation == 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        evolve(RunSpec("smaze", "neat-nc", 3, 4, seed=0), out, workers=1, on_generation=stop)
+    f = out / name
+    f.write_bytes(content if content is not None else f.read_bytes()[: f.stat().st_size // 2])
+    assert main(["evolve", "--resume", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0] and str(f) in err[0]
