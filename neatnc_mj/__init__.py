@@ -8,7 +8,13 @@ import sys as _sys
 if _sys.platform.startswith("linux") and not {"DISPLAY", "MUJOCO_GL"} & set(_os.environ):
     _os.environ.setdefault("MUJOCO_GL", "egl")
 
-__version__ = "0.1.0"
+try:
+    from importlib.metadata import PackageNotFoundError as _NotFound
+    from importlib.metadata import version as _version
+
+    __version__ = _version("neatnc-mj")
+except _NotFound:  # a source tree that is not installed
+    __version__ = "0.0.0+unknown"
 
 from neatnc_mj.envs.registration import register_envs as _register_envs  # noqa: E402
 

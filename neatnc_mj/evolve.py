@@ -19,7 +19,7 @@ import random
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, replace
-from importlib import resources
+from importlib import metadata, resources
 from pathlib import Path
 from typing import Any
 
@@ -231,7 +231,7 @@ def versions() -> dict[str, str]:
         "neatnc_mj": __version__,
         "python": platform.python_version(),
         "mujoco": mujoco.__version__,
-        "neat-python": getattr(neat, "__version__", "2.0.0"),
+        "neat-python": metadata.version("neat-python"),
         "numpy": np.__version__,
     }
 

@@ -227,3 +227,18 @@ def test_atomic_writes_get_the_usual_file_mode(tmp_path: Path) -> None:
     os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o666 & ~mask
     assert [p.name for p in tmp_path.iterdir()] == ["m.json"]  # no temporary file left
+
+
+def test_atomic_writes_follow_another_umask_without_touching_it(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import os, sys; os.umask(0o027); from neatnc_mj.io import write_atomic; "
+        "write_atomic(sys.argv[1], 'x'); print(oct(os.umask(0o027)))"
+    )
+    path = tmp_path / "f.txt"
+    p = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "0o27"  # the umask was left as it was
+    assert path.stat().st_mode & 0o777 == 0o640
