@@ -20,7 +20,7 @@ import os
 import shutil
 import time
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -413,6 +413,17 @@ def _describe(e: BaseException) -> str:
     return "".join(traceback.format_exception(type(e), e, e.__traceback__))
 
 
+def _kill(pool: ProcessPoolExecutor) -> None:
+    """Stop a pool now: its workers are terminated (their runs resume from their checkpoints),
+    so nothing is left running and the process does not wait for them at exit."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for p in procs:
+        p.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        p.join(10)
+
+
 def _run_local(
     todo: list[Job],
     res: Results,
@@ -423,35 +434,78 @@ def _run_local(
     notify: Callable[[Progress], None],
     runner: Runner,
 ) -> None:
+    """Jobs on a pool of ``n`` processes, at most ``n`` in flight, so that when a worker dies
+    (the pool breaks) the jobs it may have been running are known. A job alone in flight when
+    its pool broke is charged a retry; of several in flight together, each is run again alone
+    first, so that one job that keeps crashing uses up only its own retries."""
     attempts: dict[str, int] = {}
     queue = list(todo)
-    while queue:
-        pool = ProcessPoolExecutor(min(n, len(queue)), mp_context=mp.get_context("spawn"))
-        try:
-            futures = {pool.submit(runner, job, str(res.root)): job for job in queue}
-            queue = []
-            prog.running = min(n, len(futures))
-            notify(prog)
-            for f in as_completed(futures):
-                job = futures[f]
+    suspects: list[Job] = []
+    while queue or suspects:
+        batch, queue = ([suspects.pop(0)], queue) if suspects else (queue, [])
+        broken, unstarted = _pool_run(batch, min(n, len(batch)), res, prog, notify, runner)
+        queue = unstarted + queue  # never started: back in line, uncharged
+        if len(broken) > 1:
+            suspects += broken
+            continue
+        for job in broken:
+            attempts[job.key] = attempts.get(job.key, 0) + 1
+            if attempts[job.key] <= retries:
+                suspects.insert(0, job)
+            else:
+                _failed(res, prog, job, f"the worker process died {attempts[job.key]} times")
+                notify(prog)
+
+
+def _pool_run(
+    batch: list[Job],
+    width: int,
+    res: Results,
+    prog: Progress,
+    notify: Callable[[Progress], None],
+    runner: Runner,
+) -> tuple[list[Job], list[Job]]:
+    """Run ``batch`` on one pool of ``width`` workers, ``width`` jobs at a time, until it is done
+    or the pool breaks; the jobs in flight when it broke, and those never started."""
+    pool = ProcessPoolExecutor(width, mp_context=mp.get_context("spawn"))
+    left = list(reversed(batch))
+    in_flight: dict[Any, Job] = {}
+    broken: list[Job] = []
+    stop = False  # the pool broke: submit nothing more
+    try:
+        while left and len(in_flight) < width:
+            job = left.pop()
+            in_flight[pool.submit(runner, job, str(res.root))] = job
+        prog.running = len(in_flight)
+        notify(prog)
+        while in_flight:
+            finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+            for f in finished:
+                job = in_flight.pop(f)
                 try:
                     row = f.result()
                 except BrokenProcessPool:
-                    attempts[job.key] = attempts.get(job.key, 0) + 1
-                    if attempts[job.key] <= retries:
-                        queue.append(job)
-                        continue
-                    _failed(res, prog, job, f"the worker process died {attempts[job.key]} times")
+                    broken.append(job)
+                    stop = True
+                    continue
                 except Exception as e:
                     _failed(res, prog, job, _describe(e))
                 else:
                     _finished(res, prog, job, row)
-                prog.running = min(n, prog.left - len(queue))
+                if left and not stop:
+                    nxt = left.pop()
+                    try:
+                        in_flight[pool.submit(runner, nxt, str(res.root))] = nxt
+                    except BrokenProcessPool:  # broken by a job whose future is not in yet
+                        left.append(nxt)
+                        stop = True
+                prog.running = len(in_flight)
                 notify(prog)
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown(wait=True)
+    except BaseException:
+        _kill(pool)
+        raise
+    pool.shutdown(wait=True)
+    return broken, list(reversed(left))
 
 
 def _run_ray(

@@ -212,3 +212,64 @@ def test_one_sweep_at_a_time_in_a_folder(tmp_path: Path) -> None:
     jobs = plan(["smaze"], ["neat"], 1, TINY)
     with Results(tmp_path).lock(), pytest.raises(ExperimentError, match="another sweep"):
         run_experiment(jobs, tmp_path, n_jobs=1)
+
+
+def crash_seed_0(job: Job, root: str) -> dict:
+    """A runner whose worker process dies every time it runs seed 0."""
+    if job.seed == 0:
+        os._exit(1)
+    return run_job(job, root)
+
+
+def test_one_job_that_keeps_crashing_takes_only_its_own_retries(tmp_path: Path) -> None:
+    jobs = plan(["smaze"], ["neat"], 4, TINY)
+    prog = run_experiment(jobs, tmp_path, n_jobs=2, retries=1, runner=crash_seed_0)
+    assert (prog.done, prog.failed) == (3, 1)
+    assert sorted(Results(tmp_path).done()) == [f"neat-smaze-s{s}" for s in (1, 2, 3)]
+    assert "died 2 times" in (tmp_path / "failed" / "neat-smaze-s0.txt").read_text()
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                status = (d / "status").read_text()
+            except OSError:
+                continue
+            if f"\nPPid:\t{pid}\n" in status:
+                out.append(int(d.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return "\nState:\tZ" not in Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").is_file(), reason="needs Linux's /proc")
+def test_sigterm_stops_a_sweep_in_seconds_and_leaves_no_worker(tmp_path: Path) -> None:
+    args = ["--mazes", "zigzag", "--algos", "neat-nc", "--runs", "2", "--generations", "10"]
+    args += ["--pop", "30", "--jobs", "2", "--quiet", "--out", str(tmp_path)]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "neatnc_mj", "experiment", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    while not list(tmp_path.glob("runs/*/checkpoint.pkl")) and time.monotonic() < deadline:
+        assert proc.poll() is None, "the sweep ended before it could be stopped"
+        time.sleep(0.05)
+    workers = _children(proc.pid)
+    assert workers, "the sweep has no worker processes to stop"
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert time.monotonic() - t0 < 10
+    while [w for w in workers if _alive(w)] and time.monotonic() - t0 < 10:
+        time.sleep(0.1)  # a process being reaped is gone a moment later
+    assert not [w for w in workers if _alive(w)], "a worker is still running"
