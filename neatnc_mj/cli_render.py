@@ -12,6 +12,7 @@ import argparse
 import json
 import pickle
 import sys
+import warnings
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,9 +41,10 @@ class RunInfo:
 
 
 def load_run(run: str | Path) -> RunInfo:
-    """Read a finished evolution run (run.json, maze.json, winner.pkl), or raise ``UserError``."""
-    from neatnc_mj.evolve import ALGOS
-    from neatnc_mj.maze import MazeError, maze_from_dict
+    """Read a finished run (run.json, maze.json and winner.json, or a PPO run's model), or raise
+    ``UserError``. Nothing of a run folder is unpickled: its winner comes from its JSON export."""
+    from neatnc_mj.evolve import ALGOS, EvolveError, load_winner
+    from neatnc_mj.maze import maze_from_dict
 
     p = Path(run)
     if not p.is_dir():
@@ -63,16 +65,15 @@ def load_run(run: str | Path) -> RunInfo:
             f"{', '.join(ALGOS)}); a backend that yields a Trace can use neatnc_mj.render"
         )
     spec["algo"] = algo
-    missing = [n for n in ("maze.json", "config.ini", "winner.pkl") if not (p / n).is_file()]
+    needed = ("maze.json", "config.ini", "winner.json", "stats.json")
+    missing = [n for n in needed if not (p / n).is_file()]
     if missing:
         raise UserError(f"{p} is not a finished run (missing {', '.join(missing)})")
     try:
-        maze = maze_from_dict(json.loads((p / "maze.json").read_text()), str(p / "maze.json"))
-        winner = pickle.loads((p / "winner.pkl").read_bytes())
-    except MazeError:
-        raise
-    except (OSError, ValueError, KeyError, pickle.UnpicklingError, EOFError) as e:
-        raise UserError(f"{p}: cannot read the run's files: {e}") from None
+        winner = load_winner(p)
+    except EvolveError as e:
+        raise UserError(str(e)) from None
+    maze = maze_from_dict(json.loads((p / "maze.json").read_text()), str(p / "maze.json"))
     return RunInfo(p, spec, maze, winner)
 
 
@@ -103,7 +104,7 @@ def _options(spec: dict[str, Any]) -> dict[str, Any]:
 def winner_trace(info: RunInfo) -> Trace:
     """Re-simulate a run's winner with its movers; its trace, checked against its fitness."""
     from neatnc_mj.episode import Trace
-    from neatnc_mj.evolve import evaluate_genomes
+    from neatnc_mj.evolve import evaluate_nets
 
     algo = info.spec["algo"]
     w = info.winner
@@ -126,14 +127,8 @@ def winner_trace(info: RunInfo) -> Trace:
                 f"{want!r}; a video would not show the scored episode"
             )
         return trace
-    res = evaluate_genomes(
-        info.maze,
-        algo,
-        str(info.path / "config.ini"),
-        [w["genome"]],
-        np.asarray(w["phases"], dtype=np.float64),
-        record=[0],
-        options=_options(info.spec),
+    res = evaluate_nets(
+        info.maze, algo, [w["net"]], w["phases"], record=[0], options=_options(info.spec)
     )
     got, want = float(res.fitness[0]), float(w["fitness"])
     if not abs(got - want) <= FITNESS_TOL:
@@ -146,7 +141,9 @@ def winner_trace(info: RunInfo) -> Trace:
 
 def population_traces(info: RunInfo) -> list[Trace]:
     """Traces of the final generation's population, re-simulated with that generation's movers
-    (none for a PPO run, which has one policy)."""
+    (none for a PPO run, which has one policy). The population is in ``checkpoint.pkl``, a
+    pickle: trusted input, a run of your own (an exported folder has none; then the winner is
+    drawn alone, with a warning)."""
     from neatnc_mj.evolve import evaluate_genomes
 
     algo = info.spec["algo"]
@@ -154,7 +151,12 @@ def population_traces(info: RunInfo) -> list[Trace]:
         return []
     ck, st = info.path / "checkpoint.pkl", info.path / "stats.json"
     if not ck.is_file() or not st.is_file():
-        raise UserError(f"{info.path}: no checkpoint.pkl / stats.json to draw the population from")
+        warnings.warn(
+            f"{info.path} has no checkpoint.pkl (an exported run?): the final generation's "
+            "paths are not drawn, only the winner's",
+            stacklevel=2,
+        )
+        return []
     try:
         ckpt = pickle.loads(ck.read_bytes())
         stats = json.loads(st.read_text())

@@ -512,20 +512,46 @@ def _read_run(out: Path) -> tuple[RunSpec, Maze]:
     return spec, maze_from_dict(_read(files["maze.json"], "json"), str(files["maze.json"]))
 
 
+def load_winner(run: str | Path) -> dict[str, Any]:
+    """A finished run's winner without unpickling anything: its network from ``winner.json``,
+    its fitness and generation, and the mover phases it was scored with (``stats.json``)."""
+    from neatnc_mj.netjson import NetJSONError, load_net
+
+    out = Path(run)
+    spec, maze = _read_run(out)
+    try:
+        net, meta = load_net(out / "winner.json")
+    except NetJSONError as e:
+        raise EvolveError(str(e)) from None
+    if "generation" not in meta or "fitness" not in meta:
+        raise EvolveError(f"{out / 'winner.json'} does not say the winner's fitness and generation")
+    gen = int(meta["generation"])
+    stats = _read(out / "stats.json", "json")
+    if gen < len(stats) and "phases" in stats[gen]:
+        phases = np.asarray(stats[gen]["phases"], dtype=np.float64)
+    else:  # a run from before the phases were recorded: drawn again from the seed
+        phases = generation_phases(spec.seed, len(maze.movers), gen)
+    return {"net": net, "fitness": float(meta["fitness"]), "generation": gen, "phases": phases}
+
+
+def evaluate_nets(
+    maze: Maze,
+    algo: str,
+    nets: Sequence[Any],
+    phases: np.ndarray,
+    record: Sequence[int] = (),
+    options: dict[str, Any] | None = None,
+) -> EpisodeResult:
+    """One episode of ready-made networks of ``algo`` (its observation) in ``maze``."""
+    return evaluate(maze, nets, ALGOS[algo].observation, phases, record=record, **(options or {}))
+
+
 def replay(run: str | Path) -> dict[str, Any]:
     """Re-run a finished run's winner in its world, with the movers it was scored with."""
     out = Path(run)
-    files = _run_files(out)
-    if not (out / "winner.pkl").is_file() or not files["run.json"].is_file():
-        raise EvolveError(f"{out} is not a finished run (no winner.pkl / run.json)")
+    if not (out / "winner.json").is_file() or not (out / "run.json").is_file():
+        raise EvolveError(f"{out} is not a finished run (no winner.json / run.json)")
     spec, maze = _read_run(out)
-    winner = _read(out / "winner.pkl", "pickle")
-    res = evaluate_genomes(
-        maze,
-        spec.algo,
-        str(files["config.ini"]),
-        [winner["genome"]],
-        np.array(winner["phases"]),
-        options=spec.options,
-    )
-    return {"generation": winner["generation"], **res.summary(0)}
+    w = load_winner(out)
+    res = evaluate_nets(maze, spec.algo, [w["net"]], w["phases"], options=spec.options)
+    return {"generation": w["generation"], **res.summary(0)}

@@ -11,6 +11,7 @@ and the controller reacts; a dragged mover stays where it is left.
 from __future__ import annotations
 
 import os
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -149,6 +150,11 @@ def view(
             _live(viewer, m, d, info, keys, speed, end)
         else:
             _replay(viewer, m, d, winner_trace(info), keys, speed, loop, end)
+    # the viewer's thread must have destroyed its window before GLFW is shut down at exit, or
+    # GLFW crashes: join it (mujoco.viewer starts it without keeping a handle)
+    for t in threading.enumerate():
+        if "_launch_internal" in repr(getattr(t, "_target", None)):
+            t.join(10)
 
 
 def _running(viewer: Any, end: float | None) -> bool:
@@ -182,10 +188,7 @@ def _policy(info: Any) -> Any:
 
         model = load_model(info.path)
         return lambda obs: predict_actions(model, obs[None].astype(np.float32))[0]
-    from neatnc_mj.evolve import load_config, make_net
-
-    cfg = load_config(info.spec["algo"], info.path / "config.ini", int(info.spec["pop"]))
-    net = make_net(info.winner["genome"], cfg)
+    net = info.winner["net"]
     return lambda obs: np.asarray(net.activate(obs.tolist()), dtype=np.float64)
 
 

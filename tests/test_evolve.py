@@ -9,7 +9,15 @@ from pathlib import Path
 import pytest
 
 from neatnc_mj.cli import main
-from neatnc_mj.evolve import EvolveError, Progress, RunSpec, evolve, load_config, replay
+from neatnc_mj.evolve import (
+    EvolveError,
+    Progress,
+    RunSpec,
+    evolve,
+    load_config,
+    make_net,
+    replay,
+)
 
 TINY = RunSpec(maze="smaze", algo="neat-nc", generations=2, pop=6, seed=3)
 
@@ -230,3 +238,35 @@ def test_a_corrupt_run_file_is_one_clear_line(tmp_path, capsys, name, content, m
     assert main(["evolve", "--resume", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0] and str(f) in err[0]
+
+
+def test_networks_from_winner_json_compute_exactly_what_neat_python_built() -> None:
+    """The JSON export rebuilt (no unpickling) gives bit-identical outputs, feed-forward and
+    recurrent, over many mutated genomes and input sequences."""
+    import neat
+    import numpy as np
+    from neat.export import export_network_json
+
+    from neatnc_mj.netjson import net_from_json
+
+    rng = np.random.default_rng(0)
+    for algo in ("neat-nc", "neat"):
+        cfg = load_config(algo, pop=12)
+        pop = neat.Population(cfg, seed=3)
+        for g in pop.population.values():
+            for _ in range(rng.integers(1, 8)):
+                g.mutate(cfg.genome_config)
+            net = make_net(g, cfg)
+            twin = net_from_json(json.loads(export_network_json(net)))
+            for _ in range(15):  # a sequence: recurrent state must stay equal too
+                x = rng.uniform(-1, 1, cfg.genome_config.num_inputs).tolist()
+                assert net.activate(x) == twin.activate(x)
+
+
+def test_replay_needs_no_pickle(tmp_path: Path) -> None:
+    out = tmp_path / "r"
+    r = evolve(RunSpec("zigzag", "neat-nc", 2, 6, seed=4), out, workers=1)
+    for p in out.glob("*.pkl"):
+        p.unlink()
+    again = replay(out)
+    assert again["fitness"] == r["best_fitness"] and again["success"] == r["success"]

@@ -275,6 +275,21 @@ def test_render_command_writes_the_scored_episode(run_dir, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["best.mp4", "map.png"]
 
 
+def test_render_of_a_run_without_any_pickle(run_dir, tmp_path):
+    """An exported or shared run folder: the winner comes from winner.json, nothing is
+    unpickled; the map draws the winner alone and says so."""
+    import shutil
+
+    bare = tmp_path / "bare"
+    shutil.copytree(run_dir, bare, ignore=shutil.ignore_patterns("*.pkl"))
+    out, png = tmp_path / "v.mp4", tmp_path / "m.png"
+    args = ["render", str(bare), "--out", str(out), "--png", str(png), "--quiet"]
+    args += ["--width", "160", "--height", "120", "--stride", "50"]
+    with pytest.warns(UserWarning, match="no checkpoint.pkl"):
+        assert main(args) == 0
+    assert out.stat().st_size > 0 and iio.imread(png).std() > 20
+
+
 @pytest.mark.parametrize(
     "extra, says",
     [
