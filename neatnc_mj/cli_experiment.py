@@ -130,7 +130,8 @@ def cmd_report(args: argparse.Namespace) -> None:
                 if not video.is_file():
                     video.parent.mkdir(parents=True, exist_ok=True)
                     print(f"rendering {video} (best {row['algo']} run on {row['maze']})")
-                    render_run(root / row["run"], video, progress=not args.quiet)
+                    # one run that re-simulates a little otherwise here warns, and the rest go on
+                    render_run(root / row["run"], video, progress=not args.quiet, strict=False)
                 videos[row["key"]] = video
         path = write_report(root, out, videos)
     except ReportError as e:

@@ -101,8 +101,15 @@ def _options(spec: dict[str, Any]) -> dict[str, Any]:
     return {**_sensing(spec), "motion": spec.get("motion", "physics")}
 
 
-def winner_trace(info: RunInfo) -> Trace:
-    """Re-simulate a run's winner with its movers; its trace, checked against its fitness."""
+def _mismatch(message: str, strict: bool) -> None:
+    if strict:
+        raise UserError(message)
+    warnings.warn(message + " (drawn anyway)", stacklevel=3)
+
+
+def winner_trace(info: RunInfo, strict: bool = True) -> Trace:
+    """Re-simulate a run's winner with its movers; its trace, checked against its fitness (a
+    mismatch raises, or with ``strict=False`` warns: another CPU can round one run otherwise)."""
     from neatnc_mj.episode import Trace
     from neatnc_mj.evolve import evaluate_nets
 
@@ -122,9 +129,10 @@ def winner_trace(info: RunInfo) -> Trace:
         )
         got, want = float(ep["fitness"]), float(w["fitness"])
         if not abs(got - want) <= FITNESS_TOL:
-            raise UserError(
+            _mismatch(
                 f"{info.path}: the deterministic policy now scores {got!r}, the run stored "
-                f"{want!r}; a video would not show the scored episode"
+                f"{want!r}; a video would not show the scored episode",
+                strict,
             )
         return trace
     res = evaluate_nets(
@@ -132,9 +140,10 @@ def winner_trace(info: RunInfo) -> Trace:
     )
     got, want = float(res.fitness[0]), float(w["fitness"])
     if not abs(got - want) <= FITNESS_TOL:
-        raise UserError(
+        _mismatch(
             f"{info.path}: the re-simulated winner scores {got!r}, the run stored {want!r}; "
-            "the code or the run's files changed, so a video would not show the scored episode"
+            "the code or the run's files changed, so a video would not show the scored episode",
+            strict,
         )
     return res.traces[0]
 
@@ -219,6 +228,7 @@ def render_run(
     antialias: bool = False,
     population: bool = False,
     progress: bool = True,
+    strict: bool = True,
 ) -> list[Path]:
     """Render a finished run's winner: ``out`` .mp4 (or .png: a map), ``png`` a map; the paths.
 
@@ -260,7 +270,7 @@ def render_run(
         MazeRenderer(info.maze, width=16, height=16).close()
     except RenderError as e:
         raise UserError(str(e)) from None
-    trace = winner_trace(info)
+    trace = winner_trace(info, strict)
     others = population_traces(info) if population or mp_map is not None else []
     written = []
     try:

@@ -334,3 +334,23 @@ def test_no_gl_backend_is_one_clear_line(run_dir, tmp_path):
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and "MUJOCO_GL" in lines[0] and "egl" in lines[0]
     assert not out.exists()
+
+
+def test_a_winner_that_re_simulates_otherwise_warns_in_a_report(run_dir, tmp_path):
+    """``render`` refuses a winner whose re-simulated fitness differs from the stored one;
+    ``report --videos`` (``strict=False``) warns, draws it and goes on."""
+    import json
+    import shutil
+
+    from neatnc_mj.cli_render import render_run
+
+    odd = tmp_path / "odd"
+    shutil.copytree(run_dir, odd)
+    w = json.loads((odd / "winner.json").read_text())
+    w["metadata"]["fitness"] += 1.0  # as if another CPU had scored it 1 unit otherwise
+    (odd / "winner.json").write_text(json.dumps(w))
+    args = ["render", str(odd), "--out", str(tmp_path / "a.mp4"), "--quiet", "--stride", "50"]
+    assert main([*args, "--width", "160", "--height", "120"]) == 2
+    with pytest.warns(UserWarning, match="drawn anyway"):
+        render_run(odd, tmp_path / "b.mp4", width=160, height=120, stride=50, strict=False)
+    assert (tmp_path / "b.mp4").stat().st_size > 0
