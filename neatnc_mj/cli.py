@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -153,4 +154,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"neatnc {args.command}: interrupted", file=sys.stderr)
         return 130
+    except OSError as e:
+        if e.errno not in _DISK_ERRORS:
+            raise
+        where = f" {e.filename}" if e.filename else ""
+        print(
+            f"neatnc {args.command}: error: cannot write{where}: {e.strerror}; nothing was left "
+            "half-written (writes are atomic): free space or choose another --out, then run it "
+            "again (runs resume from their last checkpoint)",
+            file=sys.stderr,
+        )
+        return 1
     return 0
+
+
+_DISK_ERRORS = {errno.ENOSPC, errno.EFBIG, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM}
+"""Errors of the disk, not of the program: one line, no traceback."""

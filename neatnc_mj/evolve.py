@@ -266,6 +266,8 @@ def evolve(
     ``tensorboard``, per-generation scalars go to event files in that folder."""
     out = Path(out)
     files = _run_files(out)
+    if workers is not None and workers < 1:
+        raise EvolveError(f"--workers must be at least 1, got {workers}")
     workers = workers or os.cpu_count() or 1
     if resume:
         if not files["run.json"].is_file():

@@ -52,6 +52,11 @@ def atomic_path(path: str | Path, suffix: str = ".tmp") -> Iterator[Path]:
         os.chmod(tmp, _default_mode())
         os.replace(tmp, p)
         _fsync_dir(p.parent)
+    except OSError as e:
+        Path(tmp).unlink(missing_ok=True)
+        if e.filename is None:  # a failed write: name the file it was for
+            raise OSError(e.errno, e.strerror, str(p)) from e
+        raise
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

@@ -25,6 +25,8 @@ except ImportError:  # Python 3.10
     import tomli as tomllib
 
 ROBOT_RADIUS = 0.10
+MAX_SIZE = 1000.0
+"""The largest arena side (m): a bound on what a maze file may ask MuJoCo to hold."""
 """Body radius of the robot in metres (paper: 10 px)."""
 
 PAPER_HEIGHT_PX = 600.0
@@ -184,8 +186,10 @@ def validate(m: Maze) -> None:
     """Refuse impossible geometry with a message naming the maze and the field."""
     where = f"maze {m.name!r}"
     w_, h_ = m.size
-    if not (w_ > 0 and h_ > 0):
-        raise MazeError(f"{where}: size must be two positive lengths in metres, got {m.size}")
+    if not (0 < w_ <= MAX_SIZE and 0 < h_ <= MAX_SIZE):
+        raise MazeError(
+            f"{where}: size must be two lengths in metres, each in (0, {MAX_SIZE:g}], got {m.size}"
+        )
     for i, w in enumerate(m.walls):
         if not (w.x1 > w.x0 and w.y1 > w.y0):
             raise MazeError(f"{where}: walls[{i}] needs x1 > x0 and y1 > y0, got {w}")

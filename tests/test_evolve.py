@@ -133,6 +133,9 @@ def test_bad_inputs_get_one_clear_line(tmp_path: Path, capsys: pytest.CaptureFix
     assert code == 2 and "no run to resume" in msg
     code, msg = run_cli(["replay", str(tmp_path / "nothing")], capsys)
     assert code == 2 and "not a finished run" in msg
+    with pytest.raises(EvolveError, match="--workers must be at least 1"):
+        evolve(RunSpec("smaze"), tmp_path / "w0", workers=0)
+    assert not (tmp_path / "w0").exists()
     with pytest.raises(EvolveError, match="--generations"):
         evolve(RunSpec("smaze", generations=0), tmp_path / "g0")
 

@@ -157,6 +157,7 @@ BAD = [
     ("negative range", _mod(**{"movers.1.range_x": -1}), r"movers\[1\] ranges must be >= 0"),
     ("goal radius", _mod(goal_radius=0), "goal_radius must be positive"),
     ("nan", _mod(goal=[float("nan"), 1.0]), "finite"),
+    ("huge arena", _mod(size=[1e308, 1e308]), r"size must be two lengths in metres, each in"),
     (
         "start in a mover",
         _mod(**{"movers.0.cx": 0.9, "movers.0.cy": 5.0, "movers.0.range_x": 0.05}),
