@@ -85,8 +85,12 @@ def test_mp4_frames_size_fps_and_content(tmp_path, smaze):
     assert len(frames) == 6
     assert all(f.shape == (120, 160, 3) for f in frames)
     assert all(f.std() > 20 for f in frames)  # not blank
-    # the robot moved 0.1 m between kept frames: consecutive frames differ
-    assert np.abs(frames[0].astype(int) - frames[-1].astype(int)).mean() > 0.05
+    # the robot drove 0.5 m along +x from the first kept frame to the last: its blue chassis
+    # moved right by 0.5 m at the top camera's scale (the arena's 8 m across the frame)
+    c0, c1 = (np.argwhere(_blue(f)).mean(0) for f in (frames[0], frames[-1]))
+    px_per_m = 160 / (8.0 + 2 * 0.3 * 4 / 3)  # the camera frames the arena with 0.3 m margins
+    assert c1[1] - c0[1] == pytest.approx(0.5 * px_per_m, abs=2.0)
+    assert abs(c1[0] - c0[0]) < 1.5
 
 
 def test_stride_keeps_every_kth_step(smaze):

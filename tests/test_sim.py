@@ -41,14 +41,17 @@ def test_reset_state_shapes() -> None:
 def test_straight_full_command_for_5s() -> None:
     sim = Simulator(arena(start=(0.5, 2.0, 0.0)), 1, seed=0)
     sim.reset()
-    for _ in range(50):
-        s = sim.step(FULL_AHEAD)
+    xs = [sim.step(FULL_AHEAD).pose[0, 0] for _ in range(50)]
+    s = sim.state()
     dist = s.pose[0, 0] - 0.5
-    assert dist == pytest.approx(1.5, rel=0.10)
-    assert abs(np.degrees(s.pose[0, 2])) < 3.0
-    assert abs(s.pose[0, 1] - 2.0) < 0.01
+    # from first principles: at v_max = 0.3 m/s once up to speed (0.55 s), 0.9 m in the last 3 s,
+    # to the README's 0.1%
+    assert xs[-1] - xs[-31] == pytest.approx(0.9, rel=1e-3)
+    assert s.speed[0] == pytest.approx(0.30, rel=1e-3)
+    assert 1.5 - 0.3 * 0.55 < dist < 1.5  # the start-up costs less than its 0.55 s
+    assert abs(np.degrees(s.pose[0, 2])) < 0.5
+    assert abs(s.pose[0, 1] - 2.0) < 0.005
     assert s.path_length[0] == pytest.approx(100 * dist, rel=1e-3)  # cm
-    assert s.speed[0] == pytest.approx(0.30, rel=0.05)
 
 
 def test_turn_on_the_spot_at_full_command() -> None:
@@ -59,7 +62,7 @@ def test_turn_on_the_spot_at_full_command() -> None:
         s = sim.step(np.array([[1.0, -1.0]]))
         headings.append(s.pose[0, 2])
     rate = np.diff(np.unwrap(headings))[-10:].mean() / 0.1
-    assert rate == pytest.approx(1.2, rel=0.10)
+    assert rate == pytest.approx(1.2, rel=1e-3)  # the command's yaw rate, to the README's 0.1%
     assert np.hypot(*(s.pose[0, :2] - [1.0, 2.0])) < 0.02  # on the spot
     # and the other way, clockwise
     sim.reset()
