@@ -1,9 +1,10 @@
 """Copy a results folder of ``neatnc experiment`` without its checkpoints, to commit or share.
 
 Keeps every row, ``results.csv``, ``experiment.json`` and each run's records (``stats.json``,
-``checkpoint.json`` with PPO's episode returns, ``result.json``, ``run.json``, the winner or
-model), so ``neatnc report``, ``neatnc replay`` and ``neatnc render`` work on the copy; drops the
-resume state (NEAT's ``checkpoint.pkl``, PPO's ``checkpoint.zip``) and the sweep lock. Runs
+``checkpoint.json`` with PPO's episode returns, ``result.json``, ``run.json``, the winner's
+``winner.json`` or the PPO model), so ``neatnc report``, ``neatnc replay`` and ``neatnc render``
+work on the copy; drops the resume state (NEAT's ``checkpoint.pkl``, PPO's ``checkpoint.zip``),
+every pickle (``winner.pkl``: nothing reads it from a shared folder) and the sweep lock. Runs
 that have no row yet (unfinished) are left out; files already in the destination are replaced.
 PPO models are about 0.45 MB each: ``--models best`` keeps only those of the best run of each
 algorithm and maze (the ones ``neatnc report --videos`` renders).
@@ -19,7 +20,8 @@ import shutil
 import sys
 from pathlib import Path
 
-DROP = {"checkpoint.pkl", "checkpoint.zip", ".lock"}
+DROP = {"checkpoint.pkl", "checkpoint.zip", "winner.pkl", ".lock"}
+"""Resume state and pickles: a shared folder's winners are read from ``winner.json``."""
 
 
 def export(src: Path, dst: Path, models: str = "all") -> tuple[int, int]:

@@ -53,6 +53,8 @@ def variant_lines(root: Path) -> list[dict]:
             sensing = budget.get("cells") or f"radar {budget.get('radar_range')} m"
             if algo == "ppo":
                 sensing += f", envs {budget.get('envs')}"
+            if budget.get("motion", "physics") != "physics":
+                sensing += f", {budget['motion']} motion"
             ok = [r for r in mine if r["success"]]
             out.append(
                 {

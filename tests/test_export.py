@@ -26,7 +26,7 @@ def test_export_drops_checkpoints_and_keeps_the_best_model(tmp_path: Path) -> No
             (run / name).write_text(name)
     _row(src, "neat-smaze-s0", "neat", 5.0)
     (src / "runs/neat-smaze-s0").mkdir()
-    for name in ("checkpoint.pkl", "stats.json", "winner.pkl"):
+    for name in ("checkpoint.pkl", "stats.json", "winner.pkl", "winner.json"):
         (src / "runs/neat-smaze-s0" / name).write_text(name)
     (src / "runs/neat-smaze-s1").mkdir()  # unfinished: no row
     (src / "runs/neat-smaze-s1/checkpoint.pkl").write_text("x")
@@ -45,7 +45,7 @@ def test_export_drops_checkpoints_and_keeps_the_best_model(tmp_path: Path) -> No
         "rows/ppo-smaze-s0.json",
         "rows/ppo-smaze-s1.json",
         "runs/neat-smaze-s0/stats.json",
-        "runs/neat-smaze-s0/winner.pkl",
+        "runs/neat-smaze-s0/winner.json",  # no pickle: a shared folder's winner is its JSON
         "runs/ppo-smaze-s0/checkpoint.json",
         "runs/ppo-smaze-s0/result.json",
         "runs/ppo-smaze-s1/checkpoint.json",
