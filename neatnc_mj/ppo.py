@@ -231,11 +231,13 @@ def train_ppo(
         meta = {"timesteps": 0, "wall_time_s": 0.0, "episodes": []}
 
     class Checkpoint(BaseCallback):
-        """Progress after every step; a checkpoint after every rollout."""
+        """Progress after every step; a checkpoint after every rollout's update (SB3 calls
+        ``_on_rollout_end`` before ``train()``: a checkpoint there would lose that update)."""
 
-        def __init__(self) -> None:
+        def __init__(self, saved: int) -> None:
             super().__init__()
             self.t0 = time.perf_counter()
+            self.saved = saved
 
         def _on_step(self) -> bool:
             for info in self.locals.get("infos", []):
@@ -253,17 +255,18 @@ def train_ppo(
 
         def _on_rollout_start(self) -> None:
             torch.set_num_threads(1)
+            if self.num_timesteps > self.saved:  # a rollout and its update are done
+                now = time.perf_counter()
+                meta["wall_time_s"] += now - self.t0
+                self.t0 = now
+                meta["timesteps"] = self.saved = int(self.num_timesteps)
+                _save_atomic(self.model, ckpt)
+                write_json(meta_path, meta)
 
         def _on_rollout_end(self) -> None:
             torch.set_num_threads(TRAIN_THREADS)  # the update's minibatches of 128 use them
-            now = time.perf_counter()
-            meta["wall_time_s"] += now - self.t0
-            self.t0 = now
-            meta["timesteps"] = int(self.num_timesteps)
-            _save_atomic(self.model, ckpt)
-            write_json(meta_path, meta)
 
-    cb = Checkpoint()
+    cb = Checkpoint(int(model.num_timesteps))
     remaining = spec.steps - model.num_timesteps
     if remaining > 0:
         model.learn(

@@ -83,3 +83,22 @@ def test_interrupted_training_resumes(tmp_path: Path) -> None:
     assert meta["timesteps"] == 256 and not (tmp_path / "run" / "result.json").exists()
     r = train_ppo(None, tmp_path / "run", resume=True)
     assert r["agent_steps"] == 768
+
+
+def test_the_checkpoint_holds_the_rollouts_update(tmp_path: Path) -> None:
+    """The checkpoint after the first rollout is taken after its update: it equals the policy
+    of a run that stops after exactly that one rollout and update (same seed)."""
+    from stable_baselines3 import PPO
+
+    def stop(done: int, total: int) -> None:
+        if done > 300:  # in the second rollout
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        train_ppo(
+            PPOSpec("smaze", steps=768, seed=1, n_steps=256), tmp_path / "a", on_progress=stop
+        )
+    train_ppo(PPOSpec("smaze", steps=256, seed=1, n_steps=256), tmp_path / "b")
+    a = PPO.load(tmp_path / "a" / "checkpoint.zip", device="cpu").policy.state_dict()
+    b = PPO.load(tmp_path / "b" / "model.zip", device="cpu").policy.state_dict()
+    assert a.keys() == b.keys() and all(bool((a[k] == b[k]).all()) for k in a)
