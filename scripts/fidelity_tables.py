@@ -7,7 +7,8 @@ interval and Fisher's exact test against the paper's rate (its 30 runs), mean fi
 mean path of the successful runs. The tables replace what lies between the markers
 ``<!-- tables:begin -->`` and ``<!-- tables:end -->`` in OUT (or are printed).
 
-    python scripts/fidelity_tables.py docs/fidelity/results --out docs/fidelity.md
+    python scripts/fidelity_tables.py docs/fidelity/results docs/experiment/results \
+        --out docs/fidelity.md
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ def variant_lines(root: Path) -> list[dict]:
             ok = [r for r in mine if r["success"]]
             out.append(
                 {
-                    "folder": folder.relative_to(root).as_posix(),
+                    "folder": folder.as_posix(),
                     "algo": algo,
                     "maze": maze,
                     "sensing": sensing,
@@ -98,10 +99,10 @@ def table(lines: list[dict]) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("root", type=Path, help="folder holding the study's results folders")
+    ap.add_argument("roots", type=Path, nargs="+", help="folders holding results folders")
     ap.add_argument("--out", type=Path, help="Markdown file whose tables section to replace")
     a = ap.parse_args()
-    text = table(variant_lines(a.root))
+    text = table([v for root in a.roots for v in variant_lines(root)])
     if a.out is None:
         print(text)
         return
