@@ -60,6 +60,7 @@ def variant_lines(root: Path) -> list[dict]:
             out.append(
                 {
                     "folder": folder.as_posix(),
+                    "set": "grid" if "experiment" in str(root) or root.name == "grid" else "study",
                     "algo": algo,
                     "maze": maze,
                     "sensing": sensing,
@@ -76,16 +77,16 @@ def variant_lines(root: Path) -> list[dict]:
 
 def table(lines: list[dict]) -> str:
     head = (
-        "| maze | algorithm | sensing | runs | success (winner), 95% CI | Fisher p vs paper "
+        "| maze | algorithm | sensing | set | runs | success (winner), 95% CI | Fisher p vs paper "
         "| success (final best) | Fisher p | paper | mean fitness / paper | path (cm) / paper |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     )
     body = []
     order = {"smaze": 0, "dynamic": 1, "zigzag": 2}
     for v in sorted(lines, key=lambda v: (order.get(v["maze"], 9), v["algo"], v["folder"])):
         pr = PAPER_TABLE.get((v["maze"], v["algo"]))
         path = f"{v['path']:.0f}" if v["path"] is not None else "—"
-        cells = [v["maze"], v["algo"], f"`{v['sensing']}`", str(v["n"])]
+        cells = [v["maze"], v["algo"], f"`{v['sensing']}`", v["set"], str(v["n"])]
         for k in (v["k"], v["k_final"]):
             cells += [_rate(k, v["n"]), _fisher(k, v["n"], pr.success) if pr else "—"]
         if pr:
