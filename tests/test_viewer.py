@@ -70,9 +70,13 @@ def _view(display: str, *args: str) -> subprocess.Popen:
 @pytest.mark.parametrize("live", [False, True], ids=["replay", "live"])
 def test_viewer_shows_the_robot_and_its_path(display: str, run: Path, tmp_path: Path, live) -> None:
     proc = _view(display, str(run), "--seconds", "9", *(["--live"] if live else []))
-    time.sleep(6)
-    img = _screenshot(display, tmp_path / "shot.png")
-    out, err = proc.communicate(timeout=60)
+    try:
+        time.sleep(6)
+        img = _screenshot(display, tmp_path / "shot.png")
+        out, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()  # never leave a viewer behind, whatever happened
+        proc.wait()
     assert proc.returncode == 0, err
     r, g, b = img[..., 0], img[..., 1], img[..., 2]
     robot = (b > 150) & (r < 90) & (g > 60) & (g < 160)  # the blue chassis
