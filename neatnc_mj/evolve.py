@@ -131,8 +131,7 @@ def evaluate_genomes(
     """One episode of ``genomes`` in ``maze`` (runs in a worker process or in-process);
     ``options``: the simulator's ``cells``, ``radar_range`` and ``motion`` (``RunSpec.options``)."""
     cfg = _worker_config(algo, config_path)
-    nets = [make_net(g, cfg) for g in genomes]
-    return evaluate(maze, nets, ALGOS[algo].observation, phases, record=record, **(options or {}))
+    return evaluate_nets(maze, algo, [make_net(g, cfg) for g in genomes], phases, record, options)
 
 
 def _eval_task(args: tuple) -> EpisodeResult:
