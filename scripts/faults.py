@@ -315,65 +315,47 @@ def _result(folder: Path) -> dict:
     }
 
 
+def _kill_and_resume(
+    work: Path, name: str, cmd: list[str], marker: str, delay: float, resume: list[str]
+) -> tuple[Path, Path, int, str]:
+    """Run ``cmd`` to the end in one folder (the reference); in another, SIGKILL it ``delay`` s
+    after a file matching ``marker`` appears, then run ``resume`` (``{out}`` is the folder)."""
+    ref, d = work / f"{name}-ref", work / f"{name}-killed"
+    neatnc([*cmd, "--out", str(ref)], work)
+    _kill_after([*cmd, "--out", str(d)], work, lambda: any(d.glob(marker)), delay)
+    code, err = neatnc([a.replace("{out}", str(d)) for a in resume], work)
+    return ref, d, code, err
+
+
 def kill_cases(work: Path, rng: random.Random) -> list[Outcome]:
     out = []
-    args = ["--maze", "dynamic", "--generations", "4", "--pop", "8", "--workers", "1", "--quiet"]
-    ref = work / "kill-ref"
-    neatnc(["evolve", *args, "--out", str(ref)], work)
-    d = work / "kill-evolve"
-    _kill_after(
-        ["evolve", *args, "--out", str(d)],
-        work,
-        lambda: (d / "checkpoint.pkl").exists(),
-        rng.uniform(0, 1.5),
-    )
-    code, err = neatnc(["evolve", "--resume", str(d), "--quiet"], work)
+    evo = ["evolve", "--maze", "dynamic", "--generations", "4", "--pop", "8", "--workers", "1"]
+    ref, d, code, err = _kill_and_resume(
+        work, "evolve", [*evo, "--quiet"], "checkpoint.pkl", rng.uniform(0, 1.5),
+        ["evolve", "--resume", "{out}", "--quiet"],
+    )  # fmt: skip
     same = "yes" if code == 0 and _result(d) == _result(ref) else "no"
     out.append(outcome("evolve SIGKILLed at a random moment, then --resume", code, err, d, same))
 
-    ppo = ["--maze", "dynamic", "--steps", "1024", "--n-steps", "256", "--quiet"]
-    ref = work / "ppo-ref"
-    neatnc(["train-ppo", *ppo, "--out", str(ref)], work)
-    d = work / "kill-ppo"
-    _kill_after(
-        ["train-ppo", *ppo, "--out", str(d)],
-        work,
-        lambda: (d / "checkpoint.zip").exists(),
-        rng.uniform(0, 1.0),
-    )
-    code, err = neatnc(["train-ppo", "--resume", str(d), "--quiet"], work)
-    same = (
-        "yes"
-        if code == 0 and _result(d) == _result(ref)
-        else "no (known: PPO resume is not exact yet)"
-    )
+    ppo = ["train-ppo", "--maze", "dynamic", "--steps", "1024", "--n-steps", "256", "--quiet"]
+    ref, d, code, err = _kill_and_resume(
+        work, "ppo", ppo, "checkpoint.zip", rng.uniform(0, 1.0),
+        ["train-ppo", "--resume", "{out}", "--quiet"],
+    )  # fmt: skip
+    known = "no (known: PPO resume is not exact yet)"
+    same = "yes" if code == 0 and _result(d) == _result(ref) else known
     out.append(outcome("train-ppo SIGKILLed at a random moment, then --resume", code, err, d, same))
 
-    sweep = [
-        "--mazes",
-        "smaze",
-        "--algos",
-        "neat",
-        "--runs",
-        "3",
-        "--generations",
-        "2",
-        "--pop",
-        "6",
-        "--jobs",
-        "2",
-        "--quiet",
-    ]
-    ref = work / "sweep-ref"
-    neatnc(["experiment", *sweep, "--out", str(ref)], work)
-    d = work / "kill-sweep"
-    _kill_after(
-        ["experiment", *sweep, "--out", str(d)],
+    sweep = ["experiment", "--mazes", "smaze", "--algos", "neat", "--runs", "3"]
+    sweep += ["--generations", "2", "--pop", "6", "--jobs", "2", "--quiet"]
+    ref, d, code, err = _kill_and_resume(
         work,
-        lambda: any(d.glob("runs/*/checkpoint.pkl")),
+        "sweep",
+        sweep,
+        "runs/*/checkpoint.pkl",
         rng.uniform(0, 2.0),
+        [*sweep, "--out", "{out}"],
     )
-    code, err = neatnc(["experiment", *sweep, "--out", str(d)], work)
     same = "yes" if code == 0 and _rows(d) == _rows(ref) else "no"
     out.append(outcome("experiment SIGKILLed at a random moment, then again", code, err, d, same))
 
