@@ -11,6 +11,7 @@ import numpy as np
 from neatnc_mj import fitness as fit
 from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.maze import Maze
+from neatnc_mj.popnet import PopulationNet, supported
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Simulator, State
 
@@ -91,14 +92,19 @@ def run_episode(
     for i, tr in traces.items():
         tr.add(state, i, 0.0)
     actions = np.zeros((n, 2))
+    # neat-python networks step together (same outputs bit for bit); anything else one by one
+    batch = PopulationNet(policies) if supported(policies) else None
     for t in range(1, max_steps + 1):
         idx = np.flatnonzero(~state.done)
         if not len(idx):
             break
         obs = getattr(state, observation)
         actions[:] = 0.0
-        for i in idx:
-            actions[i] = policies[i].activate(obs[i].tolist())
+        if batch is not None:
+            actions[idx] = batch.activate(obs)[idx]
+        else:
+            for i in idx:
+                actions[i] = policies[i].activate(obs[i].tolist())
         # an evolved net can overflow (relu, product aggregation): an infinite output saturates
         # like any output beyond +-1, and NaN (inf * 0) counts as 0 = no command
         np.nan_to_num(actions, copy=False, nan=0.0, posinf=1.0, neginf=-1.0)
