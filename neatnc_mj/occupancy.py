@@ -185,6 +185,43 @@ def discs_fire(
     return fire | sq_in.reshape(len(c), 9, 9).any(-1)
 
 
+def segments_fire(poses: np.ndarray, ends: np.ndarray, radius: float) -> np.ndarray:
+    """(P, 9) bool: the cells of agent ``poses[p]`` that segment ``ends[p]`` (x0, y0, x1, y1 in the
+    world frame; equal ends are a point) enters within R: the same test as ``boxes_fire`` on a box
+    of zero width, in fewer steps.
+
+    The segment is clipped to each cell's square, grown by ``EPS`` (Liang-Barsky, per column and
+    per row); a cell fires when the clipped piece's point nearest the agent is within R + EPS."""
+    a = _to_agent(poses, ends[:, :2])
+    d = _to_agent(poses, ends[:, 2:]) - a
+    g = _grid(radius)
+    lo, hi = g[:-1] - EPS, g[1:] + EPS  # (3,) the cells' spans along either axis
+
+    def span(a1: np.ndarray, d1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(P, 3) the parameter interval of the segment inside each column (row) strip."""
+        flat = d1 == 0.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1 = (lo - a1[:, None]) / d1[:, None]
+            t2 = (hi - a1[:, None]) / d1[:, None]
+        inside = (a1[:, None] >= lo) & (a1[:, None] <= hi)
+        t_in = np.where(flat[:, None], np.where(inside, 0.0, np.inf), np.minimum(t1, t2))
+        t_out = np.where(flat[:, None], np.where(inside, 1.0, -np.inf), np.maximum(t1, t2))
+        return t_in, t_out
+
+    xin, xout = span(a[:, 0], d[:, 0])
+    yin, yout = span(a[:, 1], d[:, 1])
+    t0 = np.maximum(np.maximum(yin[:, :, None], xin[:, None, :]), 0.0)  # (P, row, col)
+    t1 = np.minimum(np.minimum(yout[:, :, None], xout[:, None, :]), 1.0)
+    dd = (d * d).sum(1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_near = np.where(dd > 0.0, -(a * d).sum(1) / dd, 0.0)[:, None, None]
+    t = np.minimum(np.maximum(t_near, t0), t1)
+    with np.errstate(invalid="ignore"):  # inf * 0 where a point misses a strip: not fired
+        x = a[:, 0, None, None] + t * d[:, 0, None, None]
+        y = a[:, 1, None, None] + t * d[:, 1, None, None]
+    return ((t0 <= t1) & (x * x + y * y <= (radius + EPS) ** 2)).reshape(-1, 9)
+
+
 def box_distance(xy: np.ndarray, boxes: np.ndarray) -> np.ndarray:
     """(n, B) distance (m) from points ``xy`` (n, 2) to boxes (B, 5) (0 inside)."""
     d = xy[:, None, :] - boxes[None, :, :2]
@@ -194,6 +231,17 @@ def box_distance(xy: np.ndarray, boxes: np.ndarray) -> np.ndarray:
     return np.hypot(np.maximum(lx, 0.0), np.maximum(ly, 0.0))
 
 
+def box_ends(boxes: np.ndarray) -> np.ndarray | None:
+    """(B, 4) the end points of boxes of zero width (segments), None if any box has width."""
+    x, y, hx, hy, yaw = np.asarray(boxes, dtype=np.float64).reshape(-1, 5).T
+    if (np.minimum(hx, hy) > 0).any():
+        return None
+    h = np.maximum(hx, hy)
+    a = np.where(hx >= hy, yaw, yaw + np.pi / 2)
+    ux, uy = h * np.cos(a), h * np.sin(a)
+    return np.stack([x - ux, y - uy, x + ux, y + uy], -1)
+
+
 class Occupancy:
     """Border grids of many agents against fixed boxes and moving discs, exactly."""
 
@@ -201,6 +249,8 @@ class Occupancy:
         self.boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 5)
         self.radius = float(radius)
         self._square = _square_candidates(self.radius)
+        self._ends = box_ends(self.boxes)
+        """Walls of zero width (the ``spine`` model) as segments: the faster, equal test."""
 
     def border(self, poses: np.ndarray, discs: np.ndarray) -> np.ndarray:
         """(n, 9) float 0/1 border grids of ``poses`` (n, 3); ``discs`` (M, 3) shared by every
@@ -210,7 +260,10 @@ class Occupancy:
         out = np.zeros(n * 9)
         ai, bi = np.nonzero(box_distance(poses[:, :2], self.boxes) <= r + EPS)
         if len(ai):
-            f = boxes_fire(poses[ai], self.boxes[bi], r, self._square)
+            if self._ends is not None:
+                f = segments_fire(poses[ai], self._ends[bi], r)
+            else:
+                f = boxes_fire(poses[ai], self.boxes[bi], r, self._square)
             p, k = np.nonzero(f)
             out[ai[p] * 9 + k] = 1.0
         discs = np.asarray(discs, dtype=np.float64)
@@ -219,7 +272,11 @@ class Occupancy:
             gap = np.hypot(*(dd[..., :2] - poses[:, None, :2]).transpose(2, 0, 1)) - dd[..., 2]
             ai, di = np.nonzero(gap <= r + EPS)
             if len(ai):
-                f = discs_fire(poses[ai], dd[ai, di], r, self._square)
+                dp = dd[ai, di]
+                if (dp[:, 2] == 0.0).all():  # points (the spine model's movers): as segments
+                    f = segments_fire(poses[ai], np.concatenate([dp[:, :2], dp[:, :2]], 1), r)
+                else:
+                    f = discs_fire(poses[ai], dp, r, self._square)
                 p, k = np.nonzero(f)
                 out[ai[p] * 9 + k] = 1.0
         return out.reshape(n, 9)

@@ -275,3 +275,35 @@ def test_bad_sensing_options_on_the_command_line(argv, tmp_path, capsys) -> None
     err = capsys.readouterr().err.strip().splitlines()
     assert "error: argument --" in err[-1]
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("name", PAPER_MAZES)
+def test_segments_and_points_equal_the_general_test_on_zero_width_shapes(name: str) -> None:
+    """The spine model's faster path (walls as segments, movers as points) fires exactly the
+    cells that the general box and disc test fires for the same zero-width shapes."""
+    from neatnc_mj.occupancy import _square_candidates, discs_fire, segments_fire
+
+    maze = paper_maze(name)
+    boxes = spine(obstacles(build_model(maze))[0])
+    fast, general = Occupancy(boxes, R), Occupancy(boxes, R)
+    general._ends = None
+    assert fast._ends is not None
+    rng = np.random.default_rng(11)
+    w, h = maze.size
+    n = 6000
+    poses = np.column_stack(
+        [rng.uniform(0, w, n), rng.uniform(0, h, n), rng.uniform(-np.pi, np.pi, n)]
+    )
+    poses[: n // 4, 2] = rng.integers(-4, 5, n // 4) * np.pi / 4  # axis-aligned: edges on walls
+    poses[n // 8 : n // 4, :2] = np.round(poses[n // 8 : n // 4, :2] * 3) / 3
+    got = fast.border(poses, np.zeros((0, 3)))
+    assert got.any(1).mean() > 0.5
+    np.testing.assert_array_equal(got, general.border(poses, np.zeros((0, 3))))
+    # points near the agents, some exactly on the grid lines or on R
+    ang, r = rng.uniform(-np.pi, np.pi, n), rng.uniform(0.0, 1.2, n)
+    r[: n // 10] = rng.choice([1 / 3, 1.0, 0.0, np.sqrt(2) / 3], n // 10)
+    pts = poses[:, :2] + np.column_stack([r * np.cos(ang), r * np.sin(ang)])
+    as_points = segments_fire(poses, np.concatenate([pts, pts], 1), R)
+    as_discs = discs_fire(poses, np.column_stack([pts, np.zeros(n)]), R, _square_candidates(R))
+    assert as_points.any(1).mean() > 0.7
+    np.testing.assert_array_equal(as_points, as_discs)
