@@ -286,13 +286,10 @@ class Simulator:
         hits = sens[:, :, self._hit_adr] > 0
         first = np.where(hits.any(1), hits.argmax(1), k)
         prev = self._pose[running, :2].copy()
-        for j, i in enumerate(running):
-            f = first[j]
-            if f == k:
-                self._state[i] = states[j, -1]
-            elif f > 0:
-                self._state[i] = states[j, f - 1]
-            self._collided[i] = f < k
+        # the final state, or the last one before the touch (none if it touched at once)
+        moved = np.flatnonzero(first > 0)
+        self._state[running[moved]] = states[moved, np.minimum(first[moved], k) - 1]
+        self._collided[running] = first < k
         return self._finish_step(running, prev)
 
     def _step_kinematic(self, a: np.ndarray, running: np.ndarray) -> State:
