@@ -67,7 +67,7 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
         f"path {r['path_length']:.0f} cm\n"
         f"cost      {r['wall_time_s']:.1f} s ({r['agent_steps'] / max(r['wall_time_s'], 1e-9):,.0f}"
         f" steps/s)\n"
-        f"files     {out}/result.json, model.zip, checkpoint.zip"
+        f"files     {out}/result.json, model.zip, checkpoint.pkl, checkpoint.json"
     )
 
 

@@ -2,14 +2,19 @@
 
 Settings from the paper's Table 1: MLP [128, 128] actor-critic, gamma 1.0, GAE lambda 1.0,
 n_steps 4096, batch 128, learning rate 3e-4, 500,000 steps, truncation at 1,000 steps. A run
-folder holds the model (``model.zip``), a checkpoint after every rollout (``checkpoint.zip`` and
-``checkpoint.json``, written atomically), and the same ``result.json`` record as an evolution run:
+folder holds the model (``model.zip``), a checkpoint after every rollout's update
+(``checkpoint.pkl``: the model, the envs exactly as they are, mid-episode, and the torch, numpy
+and Python RNG states, so that a resumed run equals an uninterrupted one; ``checkpoint.json``: the
+episode log), both written atomically, and the same ``result.json`` record as an evolution run:
 the deterministic policy is run once at the end and its return is the run's fitness.
 """
 
 from __future__ import annotations
 
+import io
 import json
+import pickle
+import random
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
@@ -20,7 +25,7 @@ import numpy as np
 
 from neatnc_mj.border import DEFAULT_CELLS, check_sensing
 from neatnc_mj.episode import Trace
-from neatnc_mj.io import atomic_path, new_run_folder, write_json
+from neatnc_mj.io import atomic_path, new_run_folder, write_json, write_pickle
 from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
 
@@ -141,6 +146,45 @@ def _save_atomic(model: Any, path: Path) -> None:
         model.save(tmp)
 
 
+def _rng_state() -> dict[str, Any]:
+    import torch
+
+    return {
+        "torch": torch.get_rng_state(),
+        "numpy": np.random.get_state(),  # noqa: NPY002 (SB3 draws minibatches from it)
+        "random": random.getstate(),
+    }
+
+
+def _set_rng(state: dict[str, Any]) -> None:
+    import torch
+
+    torch.set_rng_state(state["torch"])
+    np.random.set_state(state["numpy"])  # noqa: NPY002
+    random.setstate(state["random"])
+
+
+def _save_checkpoint(model: Any, meta: dict[str, Any], path: Path) -> None:
+    """The whole training state after an update, in one file (written atomically): SB3's model
+    (its last observations and episode starts included), the envs, the RNGs, the episode log."""
+    buf = io.BytesIO()
+    model.save(buf)
+    state = {"model": buf.getvalue(), "env": model.get_env(), "rng": _rng_state(), "meta": meta}
+    write_pickle(path, state)
+
+
+def _read_checkpoint(path: Path) -> dict[str, Any]:
+    """A PPO checkpoint (trusted input: the user's own run), or a one-line ``PPOError``."""
+    try:
+        state = pickle.loads(path.read_bytes())
+    except Exception as e:  # noqa: BLE001 (unpickling raises anything at all)
+        why = " ".join(str(e).split()) or type(e).__name__
+        raise PPOError(f"{path} is unreadable (truncated or corrupt: {why})") from None
+    if not isinstance(state, dict) or not {"model", "env", "rng", "meta"} <= set(state):
+        raise PPOError(f"{path} is not a PPO checkpoint of this program")
+    return state
+
+
 def train_ppo(
     spec: PPOSpec | None,
     out: str | Path,
@@ -209,9 +253,19 @@ def train_ppo(
         from neatnc_mj.envs.vec_env import MazeVecEnv
 
         env = MazeVecEnv(maze, spec.envs, spec.observation, **spec.sensing)
-    ckpt, meta_path = out / "checkpoint.zip", out / "checkpoint.json"
+    ckpt, meta_path = out / "checkpoint.pkl", out / "checkpoint.json"
+    old_ckpt = out / "checkpoint.zip"  # runs from before the exact resume
     if ckpt.is_file():
-        model = sb3.PPO.load(ckpt, env=env, device="cpu", tensorboard_log=tb)
+        state = _read_checkpoint(ckpt)
+        env.close()
+        env = state["env"]  # the envs as they were, mid-episode
+        model = sb3.PPO.load(
+            io.BytesIO(state["model"]), env=env, device="cpu", tensorboard_log=tb, force_reset=False
+        )
+        _set_rng(state["rng"])  # after load, which seeds them again from the run's seed
+        meta = state["meta"]
+    elif old_ckpt.is_file():
+        model = sb3.PPO.load(old_ckpt, env=env, device="cpu", tensorboard_log=tb)
         meta = json.loads(meta_path.read_text())
     else:
         model = sb3.PPO(
@@ -260,7 +314,7 @@ def train_ppo(
                 meta["wall_time_s"] += now - self.t0
                 self.t0 = now
                 meta["timesteps"] = self.saved = int(self.num_timesteps)
-                _save_atomic(self.model, ckpt)
+                _save_checkpoint(self.model, meta, ckpt)
                 write_json(meta_path, meta)
 
         def _on_rollout_end(self) -> None:
@@ -275,7 +329,6 @@ def train_ppo(
     meta["wall_time_s"] += time.perf_counter() - cb.t0
     meta["timesteps"] = int(model.num_timesteps)
     _save_atomic(model, out / "model.zip")
-    _save_atomic(model, ckpt)
     write_json(meta_path, meta)
     env.close()
     final = run_policy(model, maze, spec.observation, spec.seed, sensing=spec.sensing)

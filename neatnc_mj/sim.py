@@ -188,6 +188,17 @@ class Simulator:
         """Stop the rollout threads."""
         self._rollout.close()
 
+    def __getstate__(self) -> dict:
+        """Everything but the rollout runner (its threads are made again on unpickling): a
+        pickled simulator goes on exactly where it was (PPO's exact resume)."""
+        state = self.__dict__.copy()
+        state["_rollout"] = len(self._threads) if len(self._threads) > 1 else 0
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._rollout = rollout.Rollout(nthread=state["_rollout"])
+
     def __enter__(self) -> Simulator:
         return self
 

@@ -3,7 +3,7 @@
 Keeps every row, ``results.csv``, ``experiment.json`` and each run's records (``stats.json``,
 ``checkpoint.json`` with PPO's episode returns, ``result.json``, ``run.json``, the winner's
 ``winner.json`` or the PPO model), so ``neatnc report``, ``neatnc replay`` and ``neatnc render``
-work on the copy; drops the resume state (NEAT's ``checkpoint.pkl``, PPO's ``checkpoint.zip``),
+work on the copy; drops the resume state (``checkpoint.pkl``; PPO's older ``checkpoint.zip``),
 every pickle (``winner.pkl``: nothing reads it from a shared folder) and the sweep lock. Runs
 that have no row yet (unfinished) are left out; files already in the destination are replaced.
 PPO models are about 0.45 MB each: ``--models best`` keeps only those of the best run of each

@@ -209,6 +209,14 @@ def run_file_cases(work: Path) -> list[Outcome]:
     _truncate(d / "run" / "checkpoint.pkl")
     code, err = neatnc(["evolve", "--resume", str(d / "run"), "--quiet"], work)
     out.append(outcome("checkpoint.pkl truncated, then --resume", code, err, d))
+    # the same for PPO: a run whose result is gone, its checkpoint cut in half
+    d = work / "ppo-ckpt"
+    ppo = ["train-ppo", "--out", str(d / "run"), "--steps", "512", "--n-steps", "256", "--quiet"]
+    code, err = neatnc(ppo, work)
+    (d / "run" / "result.json").unlink()
+    _truncate(d / "run" / "checkpoint.pkl")
+    code, err = neatnc(["train-ppo", "--resume", str(d / "run"), "--quiet"], work)
+    out.append(outcome("PPO checkpoint.pkl truncated, then --resume", code, err, d))
     return out
 
 
@@ -339,11 +347,10 @@ def kill_cases(work: Path, rng: random.Random) -> list[Outcome]:
 
     ppo = ["train-ppo", "--maze", "dynamic", "--steps", "1024", "--n-steps", "256", "--quiet"]
     ref, d, code, err = _kill_and_resume(
-        work, "ppo", ppo, "checkpoint.zip", rng.uniform(0, 1.0),
+        work, "ppo", ppo, "checkpoint.pkl", rng.uniform(0, 1.0),
         ["train-ppo", "--resume", "{out}", "--quiet"],
     )  # fmt: skip
-    known = "no (known: PPO resume is not exact yet)"
-    same = "yes" if code == 0 and _result(d) == _result(ref) else known
+    same = "yes" if code == 0 and _result(d) == _result(ref) else "no"
     out.append(outcome("train-ppo SIGKILLed at a random moment, then --resume", code, err, d, same))
 
     sweep = ["experiment", "--mazes", "smaze", "--algos", "neat", "--runs", "3"]

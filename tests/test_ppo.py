@@ -70,24 +70,67 @@ def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert not (tmp_path / "a").exists() and not (tmp_path / "c").exists()
 
 
-def test_interrupted_training_resumes(tmp_path: Path) -> None:
-    spec = PPOSpec("smaze", steps=768, seed=1, n_steps=256)
+@pytest.mark.parametrize("envs", [1, 8])
+def test_interrupted_training_resumes_exactly(tmp_path: Path, envs: int) -> None:
+    """Stopped in its third rollout and resumed from the checkpoint taken mid-episode after the
+    second update, a run ends with the same parameters, episodes and result as one never
+    stopped: the envs, SB3's last observations and the RNGs are all restored."""
+    import pickle
+
+    from stable_baselines3 import PPO
+
+    spec = PPOSpec("dynamic", steps=1024, seed=1, n_steps=256, envs=envs)
+    ref = train_ppo(spec, tmp_path / "ref")
 
     def stop(done: int, total: int) -> None:
-        if done > 300:  # after the first rollout's checkpoint
+        if done > 600:
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
         train_ppo(spec, tmp_path / "run", on_progress=stop)
     meta = json.loads((tmp_path / "run" / "checkpoint.json").read_text())
-    assert meta["timesteps"] == 256 and not (tmp_path / "run" / "result.json").exists()
+    assert meta["timesteps"] == 512 and not (tmp_path / "run" / "result.json").exists()
+    state = pickle.loads((tmp_path / "run" / "checkpoint.pkl").read_bytes())
+    sims = [e.unwrapped.sim for e in state["env"].envs] if envs == 1 else [state["env"].sim]
+    assert all(s.t > 0 for s in sims)  # the checkpoint is mid-episode
     r = train_ppo(None, tmp_path / "run", resume=True)
-    assert r["agent_steps"] == 768
+    assert r["agent_steps"] == 1024
+    a = PPO.load(tmp_path / "ref" / "model.zip", device="cpu").policy.state_dict()
+    b = PPO.load(tmp_path / "run" / "model.zip", device="cpu").policy.state_dict()
+    assert a.keys() == b.keys() and all(bool((a[k] == b[k]).all()) for k in a)
+    episodes = [
+        json.loads((tmp_path / d / "checkpoint.json").read_text())["episodes"]
+        for d in ("ref", "run")
+    ]
+    assert episodes[0] == episodes[1] and episodes[0]
+    keep = ("best_fitness", "path_length", "success", "agent_steps", "episodes")
+    assert {k: r[k] for k in keep} == {k: ref[k] for k in keep}
+
+
+def test_a_corrupt_ppo_checkpoint_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def stop(done: int, total: int) -> None:
+        if done > 300:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        train_ppo(
+            PPOSpec("smaze", steps=768, seed=1, n_steps=256), tmp_path / "run", on_progress=stop
+        )
+    ck = tmp_path / "run" / "checkpoint.pkl"
+    ck.write_bytes(ck.read_bytes()[:100])
+    assert main(["train-ppo", "--resume", str(tmp_path / "run")]) != 0
+    err = capsys.readouterr().err
+    assert "checkpoint.pkl is unreadable" in err and len(err.strip().splitlines()) == 1
 
 
 def test_the_checkpoint_holds_the_rollouts_update(tmp_path: Path) -> None:
     """The checkpoint after the first rollout is taken after its update: it equals the policy
     of a run that stops after exactly that one rollout and update (same seed)."""
+    import io
+    import pickle
+
     from stable_baselines3 import PPO
 
     def stop(done: int, total: int) -> None:
@@ -99,6 +142,7 @@ def test_the_checkpoint_holds_the_rollouts_update(tmp_path: Path) -> None:
             PPOSpec("smaze", steps=768, seed=1, n_steps=256), tmp_path / "a", on_progress=stop
         )
     train_ppo(PPOSpec("smaze", steps=256, seed=1, n_steps=256), tmp_path / "b")
-    a = PPO.load(tmp_path / "a" / "checkpoint.zip", device="cpu").policy.state_dict()
+    state = pickle.loads((tmp_path / "a" / "checkpoint.pkl").read_bytes())
+    a = PPO.load(io.BytesIO(state["model"]), device="cpu").policy.state_dict()
     b = PPO.load(tmp_path / "b" / "model.zip", device="cpu").policy.state_dict()
     assert a.keys() == b.keys() and all(bool((a[k] == b[k]).all()) for k in a)
