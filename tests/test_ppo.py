@@ -71,38 +71,47 @@ def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
 
 
 @pytest.mark.parametrize("envs", [1, 8])
-def test_interrupted_training_resumes_exactly(tmp_path: Path, envs: int) -> None:
-    """Stopped in its third rollout and resumed from the checkpoint taken mid-episode after the
-    second update, a run ends with the same parameters, episodes and result as one never
-    stopped: the envs, SB3's last observations and the RNGs are all restored."""
+def test_killed_training_resumes_exactly(tmp_path: Path, envs: int) -> None:
+    """SIGKILLed after a checkpoint (taken mid-episode) and resumed, a run ends with the same
+    parameters, episodes and result as one never stopped: the envs, SB3's last observations and
+    the RNGs are all restored."""
+    import os
     import pickle
+    import signal
+    import subprocess
+    import sys
+    import time
 
     from stable_baselines3 import PPO
 
-    spec = PPOSpec("dynamic", steps=1024, seed=1, n_steps=256, envs=envs)
-    ref = train_ppo(spec, tmp_path / "ref")
-
-    def stop(done: int, total: int) -> None:
-        if done > 600:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        train_ppo(spec, tmp_path / "run", on_progress=stop)
-    meta = json.loads((tmp_path / "run" / "checkpoint.json").read_text())
-    assert meta["timesteps"] == 512 and not (tmp_path / "run" / "result.json").exists()
-    state = pickle.loads((tmp_path / "run" / "checkpoint.pkl").read_bytes())
+    args = ["--maze", "dynamic", "--steps", "1536", "--seed", "1", "--n-steps", "256"]
+    args += ["--envs", str(envs), "--quiet"]
+    assert main(["train-ppo", *args, "--out", str(tmp_path / "ref")]) == 0
+    run = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "neatnc_mj", "train-ppo", *args, "--out", str(run)],
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 120
+    while not (run / "checkpoint.json").is_file() and time.monotonic() < deadline:
+        assert proc.poll() is None, "the run ended before it could be killed"
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (run / "result.json").exists()
+    state = pickle.loads((run / "checkpoint.pkl").read_bytes())
+    assert 256 <= state["meta"]["timesteps"] < 1536
     sims = [e.unwrapped.sim for e in state["env"].envs] if envs == 1 else [state["env"].sim]
-    assert all(s.t > 0 for s in sims)  # the checkpoint is mid-episode
-    r = train_ppo(None, tmp_path / "run", resume=True)
-    assert r["agent_steps"] == 1024
+    assert any(s.t > 0 for s in sims)  # mid-episode: resuming from a reset would differ
+    assert main(["train-ppo", "--resume", str(run), "--quiet"]) == 0
     a = PPO.load(tmp_path / "ref" / "model.zip", device="cpu").policy.state_dict()
-    b = PPO.load(tmp_path / "run" / "model.zip", device="cpu").policy.state_dict()
+    b = PPO.load(run / "model.zip", device="cpu").policy.state_dict()
     assert a.keys() == b.keys() and all(bool((a[k] == b[k]).all()) for k in a)
-    episodes = [
-        json.loads((tmp_path / d / "checkpoint.json").read_text())["episodes"]
-        for d in ("ref", "run")
-    ]
-    assert episodes[0] == episodes[1] and episodes[0]
+    logs = [json.loads((d / "checkpoint.json").read_text()) for d in (tmp_path / "ref", run)]
+    assert logs[0]["episodes"] == logs[1]["episodes"] and logs[0]["episodes"]
+    r, ref = (json.loads((d / "result.json").read_text()) for d in (run, tmp_path / "ref"))
     keep = ("best_fitness", "path_length", "success", "agent_steps", "episodes")
     assert {k: r[k] for k in keep} == {k: ref[k] for k in keep}
 
