@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from neatnc_mj.envs.maze_env import MazeEnv
+from neatnc_mj.envs.maze_env import MazeEnv, RandomMazeEnv
 from neatnc_mj.envs.registration import ENV_IDS, MAX_EPISODE_STEPS, register_envs
 
-__all__ = ["ENV_IDS", "MAX_EPISODE_STEPS", "MazeEnv", "register_envs"]
+__all__ = ["ENV_IDS", "MAX_EPISODE_STEPS", "MazeEnv", "RandomMazeEnv", "register_envs"]

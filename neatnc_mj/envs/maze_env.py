@@ -62,7 +62,8 @@ class MazeEnv(gym.Env):
         sense = (observation,) if sense is None else tuple(sense)
         if observation not in sense:
             raise ValueError(f"sense {sense!r} must include the observation {observation!r}")
-        self.sim = Simulator(self.maze, 1, observe=sense, cells=cells, radar_range=radar_range)
+        self._sim_opts = {"observe": sense, "cells": cells, "radar_range": radar_range}
+        self.sim = Simulator(self.maze, 1, **self._sim_opts)
         self.observation_space = (
             spaces.Box(0.0, 1.0, (8,), dtype=np.float32)
             if observation == "radar"
@@ -70,10 +71,23 @@ class MazeEnv(gym.Env):
         )
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self._goal = np.asarray(self.maze.goal)
-        self._state = None
+        self._state: State | None = None
         self._phases = np.zeros(len(self.maze.movers))
         self._t = 0
         self._return = 0.0
+
+    def use_maze(self, maze: Maze) -> None:
+        """Drive in ``maze`` from the next reset on (a new simulator; the spaces stay)."""
+        if maze is self.maze:
+            return
+        self.sim.close()
+        self.maze = maze
+        self.sim = Simulator(maze, 1, **self._sim_opts)
+        self._goal = np.asarray(maze.goal)
+        self._state = None
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
     @property
     def state(self) -> State:
@@ -156,3 +170,56 @@ class MazeEnv(gym.Env):
             self._renderer.close()
             self._renderer = None
         self.sim.close()
+
+
+class RandomMazeEnv(MazeEnv):
+    """``MazeEnv`` in a new maze at every reset (``NeatNC/RandomMaze-v0``).
+
+    Without ``mazes``, each reset generates a maze (``neatnc_mj.mazegen``, knobs ``cols``,
+    ``rows``, ``loops``, ``movers``) from a seed drawn from the env's generator, so the reset seed
+    fixes the maze and its movers' phases; with ``mazes`` (a set spec such as
+    ``"random:50@0,smaze"``, or a list of mazes) each reset draws one of them.
+    ``reset(options={"maze": name_or_maze})`` pins one maze for that episode.
+    ``info["maze"]`` names the episode's maze."""
+
+    def __init__(
+        self,
+        observation: str = "radar",
+        mazes: str | list[Maze] | None = None,
+        cols: int = 4,
+        rows: int = 3,
+        loops: float = 0.0,
+        movers: int = 0,
+        **kwargs: Any,
+    ) -> None:
+        from neatnc_mj.mazegen import Knobs, generate, maze_set
+
+        self.knobs = Knobs(cols, rows, loops, movers).check()
+        self.mazes = maze_set(mazes) if isinstance(mazes, str) else (list(mazes) if mazes else None)
+        if self.mazes is not None and not self.mazes:
+            raise ValueError("mazes must name at least one maze")
+        first = self.mazes[0] if self.mazes else generate(0, self.knobs)
+        super().__init__(first, observation, **kwargs)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        from neatnc_mj.mazegen import generate
+
+        gym.Env.reset(self, seed=seed)
+        pinned = (options or {}).get("maze")
+        if pinned is not None:
+            maze = pinned if isinstance(pinned, Maze) else resolve_maze(pinned)
+        elif self.mazes is not None:
+            maze = self.mazes[int(self.np_random.integers(len(self.mazes)))]
+        else:
+            maze = generate(int(self.np_random.integers(2**31)), self.knobs)
+        self.use_maze(maze)
+        self._phases = self.np_random.uniform(0.0, 2 * np.pi, len(self.maze.movers))
+        self._state = self.sim.reset(phases=self._phases)
+        self._t = 0
+        self._return = 0.0
+        return self._obs(), self._info()
+
+    def _info(self, terms: dict[str, float] | None = None) -> dict[str, Any]:
+        return {**super()._info(terms), "maze": self.maze.name}

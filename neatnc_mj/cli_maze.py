@@ -1,0 +1,61 @@
+"""``neatnc maze generate``: a seeded maze in the paper's style, as a maze file and a picture."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def cmd_generate(args: argparse.Namespace) -> None:
+    from neatnc_mj.cli import UserError
+    from neatnc_mj.maze import save_maze
+    from neatnc_mj.mazegen import Knobs, generate
+
+    out = Path(args.out)
+    if out.suffix not in (".json", ".toml"):
+        raise UserError(f"--out {out}: a maze file must end in .json or .toml")
+    if args.png is not None and Path(args.png).suffix != ".png":
+        raise UserError(f"--png {args.png}: give a path ending in .png")
+    maze = generate(args.seed, Knobs(args.cols, args.rows, args.loops, args.movers))
+    save_maze(maze, out)
+    print(
+        f"wrote {out}: {maze.name}, {len(maze.walls) - 4} inner walls, {len(maze.movers)} "
+        f"movers, start ({maze.start[0]:.2f}, {maze.start[1]:.2f}), goal "
+        f"({maze.goal[0]:.2f}, {maze.goal[1]:.2f}); use it as --maze {out} or by name {maze.name}"
+    )
+    if args.png is not None:
+        from neatnc_mj.mazeplot import maze_png
+
+        print(f"wrote {maze_png(maze, args.png)}")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from neatnc_mj.mazegen import Knobs
+
+    d = Knobs()
+    s = sub.add_parser(
+        "maze",
+        help="generate mazes in the paper's style",
+        description="Mazes beyond the paper's three. A generated maze is also known by its name "
+        "(random@SEED[:cols=N:rows=N:loops=F:movers=N]) wherever a maze is taken, and "
+        "random:N@SEED names N of them (seeds SEED, SEED+1, ...).",
+    )
+    msub = s.add_subparsers(dest="maze_command", metavar="COMMAND", required=True)
+    g = msub.add_parser(
+        "generate",
+        help="write a seeded maze file and its picture",
+        description="Write a generated maze: the 8 x 6 m arena, 0.2 m walls on a cols x rows "
+        "grid (a random spanning tree, some walls removed again with --loops), corridors at "
+        "least 1.0 m wide, start and goal at the ends of the longest way, optional movers. The "
+        "same seed and knobs give the same maze on every machine.",
+    )
+    g.add_argument("--seed", type=int, required=True, help="the maze's seed (>= 0)")
+    g.add_argument("--cols", type=int, default=d.cols, help=f"grid columns (default {d.cols})")
+    g.add_argument("--rows", type=int, default=d.rows, help=f"grid rows (default {d.rows})")
+    g.add_argument(
+        "--loops", type=float, default=d.loops, help="fraction of walls removed again (0)"
+    )
+    g.add_argument("--movers", type=int, default=d.movers, help="moving cylinders (0)")
+    g.add_argument("--out", required=True, help="maze file to write (.json or .toml)")
+    g.add_argument("--png", help="also write a picture of the maze (.png)")
+    g.set_defaults(func=cmd_generate)
