@@ -130,7 +130,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
-    from neatnc_mj import cli_evolve, cli_experiment, cli_maze, cli_ppo, cli_render, cli_view
+    from neatnc_mj import (
+        cli_evaluate,
+        cli_evolve,
+        cli_experiment,
+        cli_maze,
+        cli_ppo,
+        cli_render,
+        cli_view,
+    )
 
     return [
         cli_evolve.register,
@@ -139,6 +147,7 @@ def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
         cli_view.register,
         cli_experiment.register,
         cli_maze.register,
+        cli_evaluate.register,
     ]
 
 

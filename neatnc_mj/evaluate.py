@@ -1,0 +1,127 @@
+"""Held-out evaluation: a finished run's winner (evolution or PPO) in mazes it never trained in.
+
+Every maze of the set is driven ``phases`` times, episode ``p`` with the mover phases that
+``MazeEnv.reset(seed=seed + p)`` draws (the same for every algorithm). Mazes of the run's
+training set are refused. The record gives, per maze and overall, the success rate (overall with
+an exact 95% Clopper-Pearson interval), the mean fitness and the mean path of the successful
+episodes (paper units: cm).
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from neatnc_mj.maze import Maze, MazeError, maze_from_dict
+from neatnc_mj.mazegen import maze_set, same_maze
+
+
+def training_mazes(run: Path, spec: dict[str, Any]) -> list[Maze]:
+    """The mazes a run trained in: its ``train_mazes`` set, or its one maze."""
+    if spec.get("train_mazes"):
+        return maze_set(spec["train_mazes"])
+    return [maze_from_dict(json.loads((run / "maze.json").read_text()), str(run / "maze.json"))]
+
+
+def refuse_training(mazes: Sequence[Maze], trained: Sequence[Maze]) -> None:
+    """A one-line ``MazeError`` if any of ``mazes`` is one the run trained in."""
+    seen = [m.name for m in mazes if any(same_maze(m, t) for t in trained)]
+    if seen:
+        names = ", ".join(seen[:5]) + (f" and {len(seen) - 5} more" if len(seen) > 5 else "")
+        raise MazeError(
+            f"{names}: in the run's training set; evaluation is on held-out mazes only, leave "
+            "them out"
+        )
+
+
+def episode_phases(maze: Maze, seed: int) -> np.ndarray:
+    """The mover phases of ``MazeEnv.reset(seed=seed)`` in ``maze``."""
+    return np.random.default_rng(seed).uniform(0.0, 2 * np.pi, len(maze.movers))
+
+
+def success_interval(k: int, n: int) -> tuple[float, float]:
+    """Exact (Clopper-Pearson) 95% interval of a success rate k / n."""
+    from scipy import stats
+
+    ci = stats.binomtest(k, n).proportion_ci(0.95, method="exact")
+    return float(ci.low), float(ci.high)
+
+
+def summarize(episodes: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Success rate, mean fitness and mean successful path of some episodes."""
+    wins = [e for e in episodes if e["success"]]
+    return {
+        "episodes": len(episodes),
+        "successes": len(wins),
+        "success_rate": len(wins) / len(episodes) if episodes else float("nan"),
+        "mean_fitness": float(np.mean([e["fitness"] for e in episodes])),
+        "mean_path_success": float(np.mean([e["path_length"] for e in wins])) if wins else None,
+    }
+
+
+def evaluate_run(
+    info: Any,
+    mazes: Sequence[Maze],
+    phases: int = 3,
+    seed: int = 0,
+    on_episode: Callable[[], None] | None = None,
+    keep_paths: bool = False,
+) -> dict[str, Any]:
+    """The evaluation record of a loaded run (``cli_render.RunInfo``) in ``mazes``."""
+    from neatnc_mj.episode import Trace
+    from neatnc_mj.evolve import evaluate_nets
+
+    if phases < 1:
+        raise MazeError(f"--phases must be at least 1, got {phases}")
+    spec, algo = info.spec, info.spec["algo"]
+    sensing = {"cells": spec["cells"], "radar_range": float(spec["radar_range"])}
+    model = None
+    if algo == "ppo":
+        from neatnc_mj.ppo import load_model
+
+        model = load_model(info.path)
+    per_maze, paths = [], {}
+    for maze in mazes:
+        eps = []
+        for p in range(phases):
+            s = seed + p
+            if model is not None:
+                from neatnc_mj.ppo import run_policy
+
+                trace = Trace() if keep_paths else None
+                ep = run_policy(model, maze, spec["observation"], s, trace, sensing=sensing)
+                poses = trace.poses if trace is not None else []
+            else:
+                net = copy.deepcopy(info.winner["net"])
+                options = {**sensing, "motion": spec.get("motion", "physics")}
+                rec = (0,) if keep_paths else ()
+                res = evaluate_nets(maze, algo, [net], episode_phases(maze, s), rec, options)
+                ep = res.summary(0)
+                poses = res.traces[0].poses if keep_paths else []
+            row = {k: ep[k] for k in ("fitness", "success", "path_length", "collided", "steps")}
+            eps.append({"seed": s, **row})
+            if keep_paths:
+                paths.setdefault(maze.name, []).append(np.asarray(poses)[:, :2])
+            if on_episode is not None:
+                on_episode()
+        per_maze.append({"maze": maze.name, **summarize(eps), "runs": eps})
+    everything = [e for m in per_maze for e in m["runs"]]
+    overall = summarize(everything)
+    overall["ci95"] = list(success_interval(overall["successes"], overall["episodes"]))
+    record = {
+        "run": str(info.path),
+        "algo": algo,
+        "mazes": len(mazes),
+        "phases": phases,
+        "seed": seed,
+        "overall": overall,
+        "per_maze": per_maze,
+    }
+    if keep_paths:
+        record["_paths"] = paths
+    return record
