@@ -37,7 +37,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
         spec = None
     else:
         spec = RunSpec(
-            args.maze,
+            args.train_mazes or args.maze,
             args.algo,
             args.generations,
             args.pop,
@@ -45,8 +45,11 @@ def cmd_evolve(args: argparse.Namespace) -> None:
             cells=args.cells,
             radar_range=args.radar_range,
             motion=args.motion,
+            train_mazes=args.train_mazes,
+            mazes_per_generation=args.mazes_per_generation,
         )
-        out = Path(args.out or f"runs/{args.algo}-{Path(str(args.maze)).stem}-s{args.seed}")
+        name = "multi" if args.train_mazes else Path(str(args.maze)).stem
+        out = Path(args.out or f"runs/{args.algo}-{name}-s{args.seed}")
     bars: list[tqdm] = []
 
     def on_generation(p: Progress) -> None:
@@ -98,6 +101,11 @@ def cmd_replay(args: argparse.Namespace) -> None:
     except EvolveError as e:
         raise UserError(str(e)) from None
     terms = ", ".join(f"{k} {v:.1f}" for k, v in r["terms"].items())
+    for name, m in zip(r.get("mazes", []), r.get("per_maze", []), strict=True):
+        print(
+            f"{name:28} fitness {m['fitness']:8.1f}, path {m['path_length']:.0f} cm, "
+            f"{'success' if m['success'] else 'no success'}"
+        )
     print(
         f"winner of generation {r['generation']}: fitness {r['fitness']:.1f}, "
         f"path {r['path_length']:.0f} cm, {'success' if r['success'] else 'no success'}, "
@@ -114,6 +122,20 @@ def register(sub: argparse._SubParsersAction) -> None:
         "paper's budget on the S maze: 10 generations of 50.",
     )
     s.add_argument("--maze", default="smaze", help="maze name or file (default: smaze)")
+    s.add_argument(
+        "--train-mazes",
+        metavar="SET",
+        help="train in a maze set instead of one maze: comma-separated names, files, "
+        "random@SEED, random:N@SEED (e.g. random:50@0)",
+    )
+    s.add_argument(
+        "--mazes-per-generation",
+        type=int,
+        default=1,
+        metavar="K",
+        help="with --train-mazes: every generation each genome drives the same K mazes drawn "
+        "from the set, its fitness the mean of its K episodes (default 1)",
+    )
     s.add_argument("--algo", default="neat-nc", help="neat-nc (cells, recurrent) or neat (radar)")
     s.add_argument("--generations", type=int, default=10, help="generation budget (default 10)")
     s.add_argument("--pop", type=int, default=50, help="population size (default 50)")

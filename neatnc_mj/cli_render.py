@@ -241,8 +241,6 @@ def render_run(
         MazeRenderer,
         RenderError,
         check_size,
-        render_map,
-        render_video,
     )
 
     video = mp_map = None
@@ -270,13 +268,71 @@ def render_run(
         MazeRenderer(info.maze, width=16, height=16).close()
     except RenderError as e:
         raise UserError(str(e)) from None
-    trace = winner_trace(info, strict)
-    others = population_traces(info) if population or mp_map is not None else []
+    if "mazes" in info.winner:  # a multi-maze run: one video (and map) per maze
+        jobs = list(zip(info.winner["mazes"], multi_traces(info, strict), strict=True))
+        others: list[Trace] = []
+    else:
+        jobs = [(info.maze, winner_trace(info, strict))]
+        others = population_traces(info) if population or mp_map is not None else []
+    written = []
+    for k, (maze, trace) in enumerate(jobs):
+        tag = f"-{k}" if len(jobs) > 1 else ""
+        v = video.with_name(f"{video.stem}{tag}{video.suffix}") if video is not None else None
+        mp = mp_map.with_name(f"{mp_map.stem}{tag}{mp_map.suffix}") if mp_map is not None else None
+        written += _draw(
+            maze, trace, v, mp, others, camera, fps, stride, width, height, shadows,
+            antialias, population, progress,
+        )  # fmt: skip
+    return written
+
+
+def multi_traces(info: RunInfo, strict: bool = True) -> list[Trace]:
+    """The winner of a multi-maze run in each of its mazes (with its movers there); the mean
+    fitness is checked against the stored one."""
+    import copy
+
+    from neatnc_mj.evolve import evaluate_nets
+
+    w, traces, fits = info.winner, [], []
+    base = copy.deepcopy(w["net"])  # each episode starts from the network's fresh state
+    for maze, ph in zip(w["mazes"], w["phases"], strict=True):
+        opts = _options(info.spec)
+        res = evaluate_nets(maze, info.spec["algo"], [copy.deepcopy(base)], ph, [0], opts)
+        traces.append(res.traces[0])
+        fits.append(float(res.fitness[0]))
+    got, want = float(np.mean(fits)), float(w["fitness"])
+    if not abs(got - want) <= FITNESS_TOL:
+        _mismatch(
+            f"{info.path}: the re-simulated winner scores {got!r} (mean of its mazes), the run "
+            f"stored {want!r}",
+            strict,
+        )
+    return traces
+
+
+def _draw(
+    maze: Maze,
+    trace: Trace,
+    video: Path | None,
+    mp_map: Path | None,
+    others: list[Trace],
+    camera: str,
+    fps: float,
+    stride: int,
+    width: int,
+    height: int,
+    shadows: bool,
+    antialias: bool,
+    population: bool,
+    progress: bool,
+) -> list[Path]:
+    from neatnc_mj.render import RenderError, render_map, render_video
+
     written = []
     try:
         if video is not None:
             render_video(
-                info.maze,
+                maze,
                 trace,
                 video,
                 camera=camera,
@@ -292,7 +348,7 @@ def render_run(
             written.append(video)
         if mp_map is not None:
             w, h = min(2 * width, 4096), min(2 * height, 4096)
-            render_map(info.maze, trace, mp_map, others=others, width=w, height=h, shadows=shadows)
+            render_map(maze, trace, mp_map, others=others, width=w, height=h, shadows=shadows)
             written.append(mp_map)
     except RenderError as e:
         raise UserError(str(e)) from None

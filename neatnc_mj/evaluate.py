@@ -22,8 +22,11 @@ from neatnc_mj.mazegen import maze_set, same_maze
 
 
 def training_mazes(run: Path, spec: dict[str, Any]) -> list[Maze]:
-    """The mazes a run trained in: its ``train_mazes`` set, or its one maze."""
+    """The mazes a run trained in: its training set (``mazes.json``), or its one maze."""
     if spec.get("train_mazes"):
+        if (run / "mazes.json").is_file():
+            data = json.loads((run / "mazes.json").read_text())
+            return [maze_from_dict(d, str(run / "mazes.json")) for d in data]
         return maze_set(spec["train_mazes"])
     return [maze_from_dict(json.loads((run / "maze.json").read_text()), str(run / "maze.json"))]
 

@@ -169,11 +169,15 @@ class Evaluator:
         self.options = options or {}
         self._pool = mp.get_context("spawn").Pool(workers) if workers > 1 else None
 
-    def __call__(self, genomes: Sequence[Any], phases: np.ndarray) -> EpisodeResult:
+    def __call__(
+        self, genomes: Sequence[Any], phases: np.ndarray, maze: Maze | None = None
+    ) -> EpisodeResult:
+        """One episode of every genome in ``maze`` (default: the evaluator's)."""
+        maze = self.maze if maze is None else maze
         chunks = [list(c) for c in np.array_split(np.arange(len(genomes)), self.workers) if len(c)]
         tasks = [
             (
-                self.maze,
+                maze,
                 self.algo,
                 self.config_path,
                 [genomes[i] for i in c],
@@ -212,6 +216,10 @@ class RunSpec:
     """Range (m) of the radar, vanilla NEAT's input."""
     motion: str = "physics"
     """``physics`` (MuJoCo), or ``kinematic``: the paper's 2D kinematics (a study factor)."""
+    train_mazes: str | None = None
+    """A maze set (``neatnc_mj.mazegen.maze_set``) to train in instead of ``maze``: every
+    generation each genome drives in the same ``mazes_per_generation`` mazes drawn from it."""
+    mazes_per_generation: int = 1
 
     @property
     def options(self) -> dict[str, Any]:
@@ -237,6 +245,7 @@ def versions() -> dict[str, str]:
 
 def _run_files(out: Path) -> dict[str, Path]:
     names = ("run.json", "maze.json", "config.ini", "checkpoint.pkl", "stats.json", "result.json")
+    names += ("mazes.json",)
     return {n: out / n for n in names}
 
 
@@ -287,7 +296,22 @@ def evolve(
             raise EvolveError(str(e)) from None
         if spec.motion not in MOTIONS:
             raise EvolveError(f"--motion must be one of {', '.join(MOTIONS)}, got {spec.motion!r}")
-        maze = resolve_maze(spec.maze)
+        train = None
+        if spec.train_mazes:
+            from neatnc_mj.mazegen import maze_set
+
+            train = maze_set(spec.train_mazes)  # a MazeError names a bad part
+            k = spec.mazes_per_generation
+            if not 1 <= k <= len(train):
+                raise EvolveError(
+                    f"--mazes-per-generation must be between 1 and the {len(train)} mazes of "
+                    f"--train-mazes, got {k}"
+                )
+            maze = train[0]
+        elif spec.mazes_per_generation != 1:
+            raise EvolveError("--mazes-per-generation needs --train-mazes")
+        else:
+            maze = resolve_maze(spec.maze)
         cfg = load_config(spec.algo, config, spec.pop)  # check before touching the disk
         problem = new_run_folder(out)
         if problem:
@@ -296,6 +320,8 @@ def evolve(
         text = src.read_text()
         write_atomic(files["config.ini"], text)
         write_json(files["maze.json"], maze.to_dict())
+        if train is not None:  # the set as it was: files may change, generated mazes not
+            write_json(files["mazes.json"], [m.to_dict() for m in train])
         ckpt = None
     cfg = load_config(spec.algo, files["config.ini"], spec.pop)
     if ckpt is None:
@@ -312,6 +338,8 @@ def evolve(
             "best": None,
             "done": False,
         }
+        if spec.train_mazes:
+            ckpt["maze_rng"] = maze_rng(spec.seed).bit_generator.state
         _save_checkpoint(files, spec, ckpt)
     writer = None
     if tensorboard is not None:
@@ -331,6 +359,36 @@ def evolve(
 def world_rng(seed: int) -> np.random.Generator:
     """The generator that draws a run's mover phases, one draw per generation."""
     return np.random.default_rng(np.random.SeedSequence([seed, 0x6E63]))
+
+
+def maze_rng(seed: int) -> np.random.Generator:
+    """The generator that draws a multi-maze run's mazes, one draw per generation."""
+    return np.random.default_rng(np.random.SeedSequence([seed, 0x6D7A]))
+
+
+def train_set(out: Path) -> list[Maze]:
+    """The training mazes of a multi-maze run folder (``mazes.json``)."""
+    data = _read(out / "mazes.json", "json")
+    if not isinstance(data, list) or not data:
+        raise EvolveError(f"{out / 'mazes.json'} does not hold a list of mazes")
+    return [maze_from_dict(d, f"{out / 'mazes.json'}[{i}]") for i, d in enumerate(data)]
+
+
+def mean_result(parts: Sequence[EpisodeResult]) -> EpisodeResult:
+    """Per agent, the mean of its episodes in several mazes (fitness, terms, path); it
+    succeeded if it arrived in every one, collided if it collided in any."""
+    if len(parts) == 1:
+        return parts[0]
+    mean = lambda xs: np.mean(np.stack(xs), axis=0)  # noqa: E731
+    return EpisodeResult(
+        fitness=mean([p.fitness for p in parts]),
+        terms={k: mean([p.terms[k] for p in parts]) for k in parts[0].terms},
+        path_length=mean([p.path_length for p in parts]),
+        arrived=np.all([p.arrived for p in parts], axis=0),
+        collided=np.any([p.collided for p in parts], axis=0),
+        steps=np.sum([p.steps for p in parts], axis=0),
+        agent_steps=sum(p.agent_steps for p in parts),
+    )
 
 
 def generation_phases(seed: int, n_movers: int, generation: int) -> np.ndarray:
@@ -363,15 +421,30 @@ def _loop(
     world = np.random.default_rng()
     world.bit_generator.state = ckpt["world"]
     evaluator = Evaluator(maze, spec.algo, str(files["config.ini"]), workers, spec.options)
+    train = train_set(files["mazes.json"].parent) if spec.train_mazes else None
+    mrng = None
+    if train is not None:
+        mrng = np.random.default_rng()
+        mrng.bit_generator.state = ckpt["maze_rng"]
     if on_generation is not None:
         on_generation(Progress(ckpt["generation"], spec.generations, ckpt.get("last")))
     try:
         while not ckpt["done"]:
             t0 = time.perf_counter()
             gen = ckpt["generation"]
-            phases = world.uniform(0.0, 2 * np.pi, len(maze.movers))
             items = list(pop.population.items())
-            res = evaluator([g for _, g in items], phases)
+            genomes = [g for _, g in items]
+            if train is None:
+                phases = world.uniform(0.0, 2 * np.pi, len(maze.movers))
+                res = evaluator(genomes, phases)
+                chosen, per_maze = None, None
+            else:  # the same K mazes for every genome, its fitness the mean of its episodes
+                pick = mrng.choice(len(train), spec.mazes_per_generation, replace=False)
+                chosen = [train[int(i)] for i in pick]
+                phases = [world.uniform(0.0, 2 * np.pi, len(m.movers)) for m in chosen]
+                per_maze = [evaluator(genomes, ph, m) for m, ph in zip(chosen, phases, strict=True)]
+                res = mean_result(per_maze)
+            plist = phases.tolist() if chosen is None else [ph.tolist() for ph in phases]
             best_i = 0
             for i, (_, g) in enumerate(items):
                 g.fitness = float(res.fitness[i])
@@ -382,10 +455,13 @@ def _loop(
                 ckpt["best"] = {
                     "genome": copy.deepcopy(best),
                     "fitness": best.fitness,
-                    "phases": phases.tolist(),
+                    "phases": plist,
                     "generation": gen,
                     **{k: v for k, v in res.summary(best_i).items() if k != "fitness"},
                 }
+                if chosen is not None:
+                    ckpt["best"]["mazes"] = [m.name for m in chosen]
+                    ckpt["best"]["per_maze"] = [r.summary(best_i) for r in per_maze]
             ckpt["agent_steps"] += res.agent_steps
             # neat-python's termination: fitness_criterion over the population vs the threshold
             solved = (
@@ -420,8 +496,12 @@ def _loop(
                 "best": res.summary(best_i),
                 "agent_steps": res.agent_steps,
                 "wall_time_s": ckpt["wall_time_s"],
-                "phases": phases.tolist(),
+                "phases": plist,
             }
+            if chosen is not None:
+                stats["mazes"] = [m.name for m in chosen]
+                stats["per_maze"] = [r.summary(best_i) for r in per_maze]
+                ckpt["maze_rng"] = mrng.bit_generator.state
             ckpt["history"].append(stats)
             ckpt["last"] = stats
             ckpt["generation"] = gen + 1
@@ -469,6 +549,16 @@ def _finish(
         "cells": spec.cells,
         "radar_range": spec.radar_range,
         "motion": spec.motion,
+        **(
+            {
+                "train_mazes": spec.train_mazes,
+                "mazes_per_generation": spec.mazes_per_generation,
+                "winner_mazes": best.get("mazes"),
+                "winner_per_maze": best.get("per_maze"),
+            }
+            if spec.train_mazes
+            else {}
+        ),
         # the winner: the best genome ever, in its own episode (the movers it was scored with)
         "best_fitness": best["fitness"],
         "path_length": best["path_length"],
@@ -528,11 +618,20 @@ def load_winner(run: str | Path) -> dict[str, Any]:
         raise EvolveError(f"{out / 'winner.json'} does not say the winner's fitness and generation")
     gen = int(meta["generation"])
     stats = _read(out / "stats.json", "json")
+    w = {"net": net, "fitness": float(meta["fitness"]), "generation": gen}
+    if spec.train_mazes:  # its K mazes of that generation, each with its phases
+        by_name = {m.name: m for m in train_set(out)}
+        st = stats[gen] if gen < len(stats) else {}
+        if "mazes" not in st or any(n not in by_name for n in st["mazes"]):
+            raise EvolveError(f"{out / 'stats.json'} does not say the winner's mazes")
+        w["mazes"] = [by_name[n] for n in st["mazes"]]
+        w["phases"] = [np.asarray(ph, dtype=np.float64) for ph in st["phases"]]
+        return w
     if gen < len(stats) and "phases" in stats[gen]:
-        phases = np.asarray(stats[gen]["phases"], dtype=np.float64)
+        w["phases"] = np.asarray(stats[gen]["phases"], dtype=np.float64)
     else:  # a run from before the phases were recorded: drawn again from the seed
-        phases = generation_phases(spec.seed, len(maze.movers), gen)
-    return {"net": net, "fitness": float(meta["fitness"]), "generation": gen, "phases": phases}
+        w["phases"] = generation_phases(spec.seed, len(maze.movers), gen)
+    return w
 
 
 def evaluate_nets(
@@ -554,5 +653,16 @@ def replay(run: str | Path) -> dict[str, Any]:
         raise EvolveError(f"{out} is not a finished run (no winner.json / run.json)")
     spec, maze = _read_run(out)
     w = load_winner(out)
-    res = evaluate_nets(maze, spec.algo, [w["net"]], w["phases"], options=spec.options)
-    return {"generation": w["generation"], **res.summary(0)}
+    if "mazes" not in w:
+        res = evaluate_nets(maze, spec.algo, [w["net"]], w["phases"], options=spec.options)
+        return {"generation": w["generation"], **res.summary(0)}
+    per_maze = []
+    for m, ph in zip(w["mazes"], w["phases"], strict=True):
+        net = load_winner(out)["net"]  # a fresh network for each episode
+        per_maze.append(evaluate_nets(m, spec.algo, [net], ph, options=spec.options))
+    return {
+        "generation": w["generation"],
+        **mean_result(per_maze).summary(0),
+        "mazes": [m.name for m in w["mazes"]],
+        "per_maze": [r.summary(0) for r in per_maze],
+    }
