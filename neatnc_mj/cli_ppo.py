@@ -18,7 +18,7 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
         out, spec = Path(args.resume), None
     else:
         spec = PPOSpec(
-            args.maze,
+            args.train_mazes or args.maze,
             args.steps,
             args.seed,
             args.observation,
@@ -26,8 +26,10 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
             envs=args.envs,
             cells=args.cells,
             radar_range=args.radar_range,
+            train_mazes=args.train_mazes,
         )
-        out = Path(args.out or f"runs/ppo-{Path(str(args.maze)).stem}-s{args.seed}")
+        name = "multi" if args.train_mazes else Path(str(args.maze)).stem
+        out = Path(args.out or f"runs/ppo-{name}-s{args.seed}")
     bars: list[tqdm] = []
 
     def on_progress(done: int, total: int) -> None:
@@ -79,6 +81,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "n_steps 4096, batch 128, lr 3e-4) on the radar observation.",
     )
     s.add_argument("--maze", default="smaze", help="maze name or file (default: smaze)")
+    s.add_argument(
+        "--train-mazes",
+        metavar="SET",
+        help="train in a maze set instead of one maze, a new maze from it at every episode: "
+        "comma-separated names, files, random@SEED, random:N@SEED (e.g. random:50@0)",
+    )
     s.add_argument("--steps", type=int, default=500_000, help="training steps (default 500000)")
     s.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     s.add_argument("--out", help="run folder (default: runs/ppo-MAZE-sSEED)")

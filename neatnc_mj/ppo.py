@@ -65,6 +65,8 @@ class PPOSpec:
     """The border-cell model, where the observation is ``cells``."""
     radar_range: float = RADAR_RANGE
     """The radar's range (m), where the observation is ``radar``."""
+    train_mazes: str | None = None
+    """A maze set to train in instead of ``maze``: a new maze from it at every episode."""
 
     @property
     def sensing(self) -> dict[str, Any]:
@@ -84,18 +86,22 @@ def _sb3() -> Any:
 
 
 def make_env(
-    maze: Maze,
+    maze: Maze | list[Maze],
     observation: str,
     seed: int,
     sense: tuple[str, ...] | None = None,
     sensing: dict[str, Any] | None = None,
 ) -> Any:
-    """The training env: the maze env under a 1,000-step ``TimeLimit``, with episode stats."""
+    """The training env: the maze env (a list of mazes: ``RandomMazeEnv`` drawing one of them
+    at every reset) under a 1,000-step ``TimeLimit``, with episode stats."""
     from gymnasium.wrappers import RecordEpisodeStatistics, TimeLimit
 
-    from neatnc_mj.envs import MAX_EPISODE_STEPS, MazeEnv
+    from neatnc_mj.envs import MAX_EPISODE_STEPS, MazeEnv, RandomMazeEnv
 
-    inner = MazeEnv(maze, observation, sense=sense, **(sensing or {}))
+    if isinstance(maze, list):
+        inner = RandomMazeEnv(observation, mazes=maze, sense=sense, **(sensing or {}))
+    else:
+        inner = MazeEnv(maze, observation, sense=sense, **(sensing or {}))
     env = RecordEpisodeStatistics(TimeLimit(inner, MAX_EPISODE_STEPS))
     env.reset(seed=seed)
     env.action_space.seed(seed)
@@ -231,11 +237,20 @@ def train_ppo(
             spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
         except ValueError as e:
             raise PPOError(str(e)) from None
-        maze = resolve_maze(spec.maze)
+        train = None
+        if spec.train_mazes:
+            from neatnc_mj.mazegen import maze_set
+
+            train = maze_set(spec.train_mazes)  # a MazeError names a bad part
+            maze = train[0]
+        else:
+            maze = resolve_maze(spec.maze)
         problem = new_run_folder(out)
         if problem:
             raise PPOError(problem)
         write_json(out / "maze.json", maze.to_dict())
+        if train is not None:
+            write_json(out / "mazes.json", [m.to_dict() for m in train])
         write_json(out / "run.json", {"algo": "ppo", "spec": asdict(spec), "versions": versions()})
 
     import torch
@@ -247,7 +262,19 @@ def train_ppo(
             raise PPOError('--tensorboard needs tensorboard: pip install -e ".[ppo]"') from None
     tb = str(tensorboard) if tensorboard is not None else None
     torch.set_num_threads(1)  # acting on a few observations: threads cost more than they give
-    if spec.envs == 1:
+    train = _train_set(out) if spec.train_mazes else None
+    if train is not None and spec.envs > 1:  # every env its own maze: one simulator each
+        from stable_baselines3.common.vec_env import DummyVecEnv
+
+        env = DummyVecEnv(
+            [
+                (lambda i=i: make_env(train, spec.observation, spec.seed + i, sensing=spec.sensing))
+                for i in range(spec.envs)
+            ]
+        )
+    elif train is not None:
+        env = make_env(train, spec.observation, spec.seed, sensing=spec.sensing)
+    elif spec.envs == 1:
         env = make_env(maze, spec.observation, spec.seed, sensing=spec.sensing)
     else:
         from neatnc_mj.envs.vec_env import MazeVecEnv
@@ -333,6 +360,20 @@ def train_ppo(
     env.close()
     final = run_policy(model, maze, spec.observation, spec.seed, sensing=spec.sensing)
     write_json(out / "final_episode.json", final)
+    extra: dict[str, Any] = {}
+    if train is not None:  # the final policy once in every training maze
+        eps = [final] + [
+            run_policy(model, m, spec.observation, spec.seed, sensing=spec.sensing)
+            for m in train[1:]
+        ]
+        keys = ("fitness", "path_length", "success", "collided", "steps")
+        extra = {
+            "train_mazes": spec.train_mazes,
+            "train_success_rate": float(np.mean([e["success"] for e in eps])),
+            "per_maze": [
+                {"maze": m.name, **{k: e[k] for k in keys}} for m, e in zip(train, eps, strict=True)
+            ],
+        }
     result = {
         "algo": "ppo",
         "maze": spec.maze,
@@ -349,10 +390,16 @@ def train_ppo(
         "generations": None,
         "agent_steps": int(model.num_timesteps),
         "episodes": len(meta["episodes"]),
+        **extra,
         "versions": versions(),
     }
     write_json(out / "result.json", result)
     return result
+
+
+def _train_set(out: Path) -> list[Maze]:
+    data = json.loads((out / "mazes.json").read_text())
+    return [maze_from_dict(d, f"{out / 'mazes.json'}[{i}]") for i, d in enumerate(data)]
 
 
 def load_model(run: str | Path) -> Any:

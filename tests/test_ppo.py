@@ -70,8 +70,8 @@ def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert not (tmp_path / "a").exists() and not (tmp_path / "c").exists()
 
 
-@pytest.mark.parametrize("envs", [1, 8])
-def test_killed_training_resumes_exactly(tmp_path: Path, envs: int) -> None:
+@pytest.mark.parametrize(("envs", "train"), [(1, None), (8, None), (2, "random:3@0,dynamic")])
+def test_killed_training_resumes_exactly(tmp_path: Path, envs: int, train: str | None) -> None:
     """SIGKILLed after a checkpoint (taken mid-episode) and resumed, a run ends with the same
     parameters, episodes and result as one never stopped: the envs, SB3's last observations and
     the RNGs are all restored."""
@@ -86,6 +86,8 @@ def test_killed_training_resumes_exactly(tmp_path: Path, envs: int) -> None:
 
     args = ["--maze", "dynamic", "--steps", "1536", "--seed", "1", "--n-steps", "256"]
     args += ["--envs", str(envs), "--quiet"]
+    if train is not None:  # many mazes, a new one at every episode, each env its own simulator
+        args += ["--train-mazes", train]
     assert main(["train-ppo", *args, "--out", str(tmp_path / "ref")]) == 0
     run = tmp_path / "run"
     proc = subprocess.Popen(
@@ -103,7 +105,8 @@ def test_killed_training_resumes_exactly(tmp_path: Path, envs: int) -> None:
     assert not (run / "result.json").exists()
     state = pickle.loads((run / "checkpoint.pkl").read_bytes())
     assert 256 <= state["meta"]["timesteps"] < 1536
-    sims = [e.unwrapped.sim for e in state["env"].envs] if envs == 1 else [state["env"].sim]
+    vec = state["env"]
+    sims = [e.unwrapped.sim for e in vec.envs] if hasattr(vec, "envs") else [vec.sim]
     assert any(s.t > 0 for s in sims)  # mid-episode: resuming from a reset would differ
     assert main(["train-ppo", "--resume", str(run), "--quiet"]) == 0
     a = PPO.load(tmp_path / "ref" / "model.zip", device="cpu").policy.state_dict()
@@ -114,6 +117,8 @@ def test_killed_training_resumes_exactly(tmp_path: Path, envs: int) -> None:
     r, ref = (json.loads((d / "result.json").read_text()) for d in (run, tmp_path / "ref"))
     keep = ("best_fitness", "path_length", "success", "agent_steps", "episodes")
     assert {k: r[k] for k in keep} == {k: ref[k] for k in keep}
+    if train is not None:
+        assert r["per_maze"] == ref["per_maze"] and len(r["per_maze"]) == 4
 
 
 def test_a_corrupt_ppo_checkpoint_is_one_line(
