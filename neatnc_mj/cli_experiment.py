@@ -78,8 +78,10 @@ def cmd_experiment(args: argparse.Namespace) -> None:
     # `kill` (SIGTERM) stops a sweep like Ctrl-C: rows so far stay, its time is logged.
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
+        from neatnc_mj.mazegen import set_names
+
         jobs = plan(
-            _split(args.mazes),
+            set_names(args.mazes),
             _split(args.algos),
             args.runs,
             budget,
@@ -148,7 +150,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "skips finished runs and resumes the others from their checkpoints.",
     )
     s.add_argument(
-        "--mazes", default="smaze,dynamic,zigzag", help="comma-separated mazes (names or files)"
+        "--mazes",
+        default="smaze,dynamic,zigzag",
+        help="comma-separated mazes: names, files, random@SEED, random:N@SEED",
     )
     s.add_argument(
         "--algos", default="neat-nc,neat,ppo", help="comma-separated: neat-nc, neat, ppo"

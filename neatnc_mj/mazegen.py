@@ -301,11 +301,12 @@ def generated(name: str) -> Maze:
     return generate(int(seed), _knobs(parts, name))
 
 
-def maze_set(spec: str) -> list[Maze]:
-    """The mazes of a set spec: comma-separated paper names, files, ``random@SEED`` and
+def set_names(spec: str) -> list[str]:
+    """The names of a set spec's mazes, generated ones spelled out (``random:2@5`` is
+    ``random@5, random@6``): comma-separated paper names, files, ``random@SEED`` and
     ``random:N@SEED`` (N generated mazes, seeds SEED, SEED+1, ...), each optionally with knobs
-    (``random:20@0:cols=5:movers=2``). One-line ``MazeError`` for a bad part."""
-    out: list[Maze] = []
+    (``random:20@0:cols=5:movers=2``). One-line ``MazeError`` for a malformed part."""
+    out: list[str] = []
     parts = [p.strip() for p in str(spec).split(",")]
     if not any(parts):
         raise MazeError(f"empty maze set {spec!r}: give names, files or random:N@SEED")
@@ -320,13 +321,16 @@ def maze_set(spec: str) -> list[Maze]:
                     f"bad part {p!r} in maze set {spec!r}: use random:N@SEED with N >= 1, "
                     "e.g. random:100@1000"
                 )
-            k = _knobs(knobs, p)
-            out += [generate(int(seed) + i, k) for i in range(int(count))]
-        elif is_generated(p):
-            out.append(generated(p))
+            suffix = _knobs(knobs, p).suffix()
+            out += [f"{PREFIX}@{int(seed) + i}{suffix}" for i in range(int(count))]
         else:
-            out.append(resolve_maze(p))
+            out.append(p)
     return out
+
+
+def maze_set(spec: str) -> list[Maze]:
+    """The mazes of a set spec (``set_names``); a bad part gets a one-line ``MazeError``."""
+    return [generated(n) if is_generated(n) else resolve_maze(n) for n in set_names(spec)]
 
 
 def same_maze(a: Maze, b: Maze) -> bool:
