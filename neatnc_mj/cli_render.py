@@ -74,6 +74,8 @@ def load_run(run: str | Path) -> RunInfo:
     except EvolveError as e:
         raise UserError(str(e)) from None
     maze = maze_from_dict(json.loads((p / "maze.json").read_text()), str(p / "maze.json"))
+    if "mazes" in winner:  # a multi-maze run: its first maze is the one a single view shows
+        maze = winner["mazes"][0]
     return RunInfo(p, spec, maze, winner)
 
 
@@ -115,6 +117,8 @@ def winner_trace(info: RunInfo, strict: bool = True) -> Trace:
 
     algo = info.spec["algo"]
     w = info.winner
+    if "mazes" in w:  # a multi-maze run: its episode in the first of its mazes
+        return multi_traces(info, strict)[0]
     if algo == "ppo":
         from neatnc_mj.ppo import load_model, run_policy
 
