@@ -1,0 +1,131 @@
+"""The generalisation study's tables and pictures from its run folders.
+
+Every run folder ``RUNS/<algo>-s<seed>`` (or ``ppo-<observation>-s<seed>``) holds
+``eval-held.json`` and ``eval-paper.json`` (``neatnc evaluate``). Prints the Markdown tables
+(per algorithm: success on the held-out mazes pooled over seeds with an exact 95% interval, the
+per-seed range, mean fitness, mean path of successes; then per paper maze) and, with ``--png``,
+draws the best and the worst held-out episodes of the best run of each algorithm:
+
+    python scripts/generalization_tables.py runs/gen --png docs/generalization
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from neatnc_mj.evaluate import success_interval
+
+LABELS = {"neat-nc": "NEAT-NC (cells)", "neat": "NEAT (radar)", "ppo-radar": "PPO (radar)"}
+LABELS["ppo-cells"] = "PPO (cells)"
+
+
+def load(root: Path) -> dict[str, list[tuple[Path, dict, dict]]]:
+    out: dict[str, list] = defaultdict(list)
+    for d in sorted(root.iterdir()):
+        m = re.fullmatch(r"(.+)-s(\d+)", d.name)
+        if not m or not (d / "eval-held.json").is_file():
+            continue
+        held = json.loads((d / "eval-held.json").read_text())
+        paper = (
+            json.loads((d / "eval-paper.json").read_text())
+            if (d / "eval-paper.json").is_file()
+            else None
+        )
+        out[m.group(1)].append((d, held, paper))
+    return out
+
+
+def pct(k: int, n: int) -> str:
+    lo, hi = success_interval(k, n)
+    return f"{k}/{n} = {k / n:.0%} ({lo:.0%}-{hi:.0%})"
+
+
+def tables(runs: dict[str, list]) -> str:
+    lines = [
+        "| trained | seeds | held-out success (95% CI) | per seed | mean fitness "
+        "| mean path of successes (cm) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for algo in [a for a in LABELS if a in runs] + [a for a in runs if a not in LABELS]:
+        rs = runs[algo]
+        k = sum(h["overall"]["successes"] for _, h, _ in rs)
+        n = sum(h["overall"]["episodes"] for _, h, _ in rs)
+        per = [h["overall"]["success_rate"] for _, h, _ in rs]
+        fit = np.mean([h["overall"]["mean_fitness"] for _, h, _ in rs])
+        paths = [
+            e["path_length"]
+            for _, h, _ in rs
+            for m in h["per_maze"]
+            for e in m["runs"]
+            if e["success"]
+        ]
+        path = f"{np.mean(paths):.0f}" if paths else "-"
+        lines.append(
+            f"| {LABELS.get(algo, algo)} | {len(rs)} | {pct(k, n)} | {min(per):.0%}-{max(per):.0%} "
+            f"| {fit:.0f} | {path} |"
+        )
+    lines += ["", "| trained | S maze | dynamic | zigzag |", "|---|---|---|---|"]
+    for algo in [a for a in LABELS if a in runs] + [a for a in runs if a not in LABELS]:
+        cells = []
+        for name in ("smaze", "dynamic", "zigzag"):
+            k = n = 0
+            for _, _, p in runs[algo]:
+                for m in (p or {}).get("per_maze", []):
+                    if m["maze"] == name:
+                        k, n = k + m["successes"], n + m["episodes"]
+            cells.append(pct(k, n) if n else "-")
+        lines.append(f"| {LABELS.get(algo, algo)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def pictures(runs: dict[str, list], out: Path, n: int = 6) -> list[Path]:
+    """The ``n`` best and ``n`` worst held-out episodes of each algorithm's best run."""
+    from neatnc_mj.cli_render import load_run
+    from neatnc_mj.evaluate import evaluate_run
+    from neatnc_mj.mazegen import maze_set
+    from neatnc_mj.mazeplot import grid_png
+
+    written = []
+    out.mkdir(parents=True, exist_ok=True)
+    for algo, rs in runs.items():
+        d, held, _ = max(
+            rs, key=lambda r: (r[1]["overall"]["success_rate"], r[1]["overall"]["mean_fitness"])
+        )
+        eps = sorted(
+            ((e["fitness"], m["maze"], e["seed"]) for m in held["per_maze"] for e in m["runs"]),
+            reverse=True,
+        )
+        chosen = eps[:n] + eps[-n:]
+        info = load_run(d)
+        items = []
+        for fit, name, seed in chosen:
+            (maze,) = maze_set(name)
+            rec = evaluate_run(info, [maze], phases=1, seed=seed, keep_paths=True)
+            ep = rec["per_maze"][0]["runs"][0]
+            assert abs(ep["fitness"] - fit) < 1e-6, (name, ep["fitness"], fit)
+            tag = "arrived" if ep["success"] else ("collided" if ep["collided"] else "timed out")
+            items.append((maze, rec["_paths"][name], f"{name} {tag}"))
+        written.append(grid_png(items, out / f"{algo}-best-worst.png", cols=n))
+    return written
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("runs", type=Path)
+    p.add_argument("--png", type=Path, help="folder for the best/worst pictures")
+    a = p.parse_args()
+    runs = load(a.runs)
+    print(tables(runs))
+    if a.png:
+        for w in pictures(runs, a.png):
+            print(f"wrote {w}")
+
+
+if __name__ == "__main__":
+    main()
