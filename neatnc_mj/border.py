@@ -167,7 +167,7 @@ def navigation_cells(
 ) -> np.ndarray:
     """(n, 21) cells: place grid, head direction and speed from ``cells.encode_batch``, the
     border grid from ``model`` (from the fan's hit ``points`` for ``rays``)."""
-    out = cells_mod.encode_batch(poses, speeds, goal, np.zeros((len(poses), 0, 2)), radius=radius)
+    out = cells_mod.encode_trusted(poses, speeds, goal, radius)
     if points is not None:
         out[:, cells_mod.BORDER] = model.border_from_points(poses, points)  # type: ignore[attr-defined]
     else:

@@ -195,6 +195,18 @@ def encode_batch(
     return out
 
 
+def encode_trusted(
+    poses: FloatArray, speeds: FloatArray, goal: FloatArray, radius: float, v_max: float = 0.30
+) -> FloatArray:
+    """``encode_batch`` without obstacle points and without its input checks, for callers that
+    hold finite float64 arrays of the right shapes already (the simulator, every step): the
+    same numbers, bit for bit."""
+    n = len(poses)
+    out = np.empty((n, N_CELLS))
+    _encode_into(out.reshape(-1), poses, speeds, goal, np.zeros((n, 0, 2)), radius, v_max)
+    return out
+
+
 def _encode_into(
     flat_out: FloatArray,
     poses: FloatArray,

@@ -258,14 +258,15 @@ class Occupancy:
         poses = np.asarray(poses, dtype=np.float64)
         n, r = len(poses), self.radius
         out = np.zeros(n * 9)
+        # (agent, segment) pairs of walls and point movers go through one test together
+        seg_ai, seg_ends = [], []
         ai, bi = np.nonzero(box_distance(poses[:, :2], self.boxes) <= r + EPS)
         if len(ai):
             if self._ends is not None:
-                f = segments_fire(poses[ai], self._ends[bi], r)
+                seg_ai.append(ai)
+                seg_ends.append(self._ends[bi])
             else:
-                f = boxes_fire(poses[ai], self.boxes[bi], r, self._square)
-            p, k = np.nonzero(f)
-            out[ai[p] * 9 + k] = 1.0
+                self._scatter(out, ai, boxes_fire(poses[ai], self.boxes[bi], r, self._square))
         discs = np.asarray(discs, dtype=np.float64)
         if discs.size:
             dd = discs if discs.ndim == 3 else np.broadcast_to(discs, (n, *discs.shape))
@@ -274,9 +275,17 @@ class Occupancy:
             if len(ai):
                 dp = dd[ai, di]
                 if (dp[:, 2] == 0.0).all():  # points (the spine model's movers): as segments
-                    f = segments_fire(poses[ai], np.concatenate([dp[:, :2], dp[:, :2]], 1), r)
+                    seg_ai.append(ai)
+                    seg_ends.append(np.concatenate([dp[:, :2], dp[:, :2]], 1))
                 else:
-                    f = discs_fire(poses[ai], dp, r, self._square)
-                p, k = np.nonzero(f)
-                out[ai[p] * 9 + k] = 1.0
+                    self._scatter(out, ai, discs_fire(poses[ai], dp, r, self._square))
+        if seg_ai:
+            ai = np.concatenate(seg_ai) if len(seg_ai) > 1 else seg_ai[0]
+            ends = np.concatenate(seg_ends) if len(seg_ends) > 1 else seg_ends[0]
+            self._scatter(out, ai, segments_fire(poses[ai], ends, r))
         return out.reshape(n, 9)
+
+    @staticmethod
+    def _scatter(out: np.ndarray, ai: np.ndarray, fire: np.ndarray) -> None:
+        p, k = np.nonzero(fire)
+        out[ai[p] * 9 + k] = 1.0
