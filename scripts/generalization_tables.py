@@ -23,6 +23,22 @@ from neatnc_mj.evaluate import success_interval
 
 LABELS = {"neat-nc": "NEAT-NC (cells)", "neat": "NEAT (radar)", "ppo-radar": "PPO (radar)"}
 LABELS["ppo-cells"] = "PPO (cells)"
+PAPER = {"smaze": "the S maze", "dynamic": "the dynamic maze", "zigzag": "the zigzag"}
+
+
+def label(key: str) -> str:
+    """``neat-nc`` -> NEAT-NC (cells); ``neat-nc-smaze`` -> NEAT-NC (cells), the S maze only."""
+    for maze, words in PAPER.items():
+        if key.endswith("-" + maze):
+            return f"{LABELS.get(key[: -len(maze) - 1], key)}, {words} only"
+    return LABELS.get(key, key)
+
+
+def order(keys) -> list[str]:  # noqa: ANN001
+    base = list(LABELS)
+    return sorted(
+        keys, key=lambda k: (next((i for i, b in enumerate(base) if k.startswith(b)), 9), k)
+    )
 
 
 def load(root: Path) -> dict[str, list[tuple[Path, dict, dict]]]:
@@ -52,7 +68,7 @@ def tables(runs: dict[str, list]) -> str:
         "| mean path of successes (cm) |",
         "|---|---|---|---|---|---|",
     ]
-    for algo in [a for a in LABELS if a in runs] + [a for a in runs if a not in LABELS]:
+    for algo in order(runs):
         rs = runs[algo]
         k = sum(h["overall"]["successes"] for _, h, _ in rs)
         n = sum(h["overall"]["episodes"] for _, h, _ in rs)
@@ -67,11 +83,14 @@ def tables(runs: dict[str, list]) -> str:
         ]
         path = f"{np.mean(paths):.0f}" if paths else "-"
         lines.append(
-            f"| {LABELS.get(algo, algo)} | {len(rs)} | {pct(k, n)} | {min(per):.0%}-{max(per):.0%} "
+            f"| {label(algo)} | {len(rs)} | {pct(k, n)} | {min(per):.0%}-{max(per):.0%} "
             f"| {fit:.0f} | {path} |"
         )
+    with_paper = [a for a in order(runs) if any(p for _, _, p in runs[a])]
+    if not with_paper:
+        return "\n".join(lines)
     lines += ["", "| trained | S maze | dynamic | zigzag |", "|---|---|---|---|"]
-    for algo in [a for a in LABELS if a in runs] + [a for a in runs if a not in LABELS]:
+    for algo in with_paper:
         cells = []
         for name in ("smaze", "dynamic", "zigzag"):
             k = n = 0
@@ -80,7 +99,7 @@ def tables(runs: dict[str, list]) -> str:
                     if m["maze"] == name:
                         k, n = k + m["successes"], n + m["episodes"]
             cells.append(pct(k, n) if n else "-")
-        lines.append(f"| {LABELS.get(algo, algo)} | " + " | ".join(cells) + " |")
+        lines.append(f"| {label(algo)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
