@@ -69,19 +69,31 @@ def _view(display: str, *args: str) -> subprocess.Popen:
 
 @pytest.mark.parametrize("live", [False, True], ids=["replay", "live"])
 def test_viewer_shows_the_robot_and_its_path(display: str, run: Path, tmp_path: Path, live) -> None:
-    proc = _view(display, str(run), "--seconds", "9", *(["--live"] if live else []))
+    proc = _view(display, str(run), "--seconds", "12", *(["--live"] if live else []))
+
+    def parts(img: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r, g, b = img[..., 0], img[..., 1], img[..., 2]
+        robot = (b > 150) & (r < 90) & (g > 60) & (g < 160)  # the blue chassis
+        path = (r > 200) & (g > 90) & (g < 170) & (b < 80)  # the orange path
+        floor = (r > 180) & (g > 180) & (b > 170)
+        return robot, path, floor
+
     try:
-        time.sleep(6)
-        img = _screenshot(display, tmp_path / "shot.png")
+        # a loaded machine starts the viewer late: look every 1.5 s from 5 s on
+        t0 = time.monotonic()
+        time.sleep(5)
+        while True:
+            img = _screenshot(display, tmp_path / "shot.png")
+            robot, path, floor = parts(img)
+            done = floor.sum() > 50_000 and robot.sum() > 30 and path.sum() > 10
+            if done or time.monotonic() - t0 > 10:
+                break
+            time.sleep(1.5)
         out, err = proc.communicate(timeout=60)
     finally:
         proc.kill()  # never leave a viewer behind, whatever happened
         proc.wait()
     assert proc.returncode == 0, err
-    r, g, b = img[..., 0], img[..., 1], img[..., 2]
-    robot = (b > 150) & (r < 90) & (g > 60) & (g < 160)  # the blue chassis
-    path = (r > 200) & (g > 90) & (g < 170) & (b < 80)  # the orange path
-    floor = (r > 180) & (g > 180) & (b > 170)
     assert floor.sum() > 50_000, "no maze floor on the screen"
     assert robot.sum() > 30, "the robot is not on the screen"
     assert path.sum() > 10, "no path drawn"
