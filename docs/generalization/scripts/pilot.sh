@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Generalisation pilot (issue 14): train on 30 generated mazes (3 per generation, paper budget),
 # evaluate on 100 held-out generated mazes and on the paper's three. One core, niced.
-cd /work/main && . .venv/bin/activate
+cd "$(dirname "$0")/../../.." && { [ ! -f .venv/bin/activate ] || . .venv/bin/activate; }
 TRAIN="random:30@0:movers=1"; HELD="random:100@1000:movers=1"
 for algo in neat-nc neat; do
   for s in 0 1 2 3 4; do
