@@ -379,7 +379,10 @@ def mean_result(parts: Sequence[EpisodeResult]) -> EpisodeResult:
     succeeded if it arrived in every one, collided if it collided in any."""
     if len(parts) == 1:
         return parts[0]
-    mean = lambda xs: np.mean(np.stack(xs), axis=0)  # noqa: E731
+
+    def mean(xs: list[np.ndarray]) -> np.ndarray:
+        return np.mean(np.stack(xs), axis=0)
+
     return EpisodeResult(
         fitness=mean([p.fitness for p in parts]),
         terms={k: mean([p.terms[k] for p in parts]) for k in parts[0].terms},

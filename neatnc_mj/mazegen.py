@@ -273,10 +273,10 @@ def reachable(maze: Maze, step: float = 0.02, radius: float = ROBOT_RADIUS) -> b
 
 def _knobs(parts: list[str], text: str) -> Knobs:
     kw: dict[str, object] = {}
-    types = {f.name: f.type for f in fields(Knobs)}
+    names = {f.name for f in fields(Knobs)}
     for p in parts:
         key, eq, value = p.partition("=")
-        if not eq or key not in types:
+        if not eq or key not in names:
             raise MazeError(
                 f"bad knob {p!r} in {text!r}: use cols=N, rows=N, loops=F or movers=N, e.g. "
                 "random:20@0:cols=5:loops=0.25"

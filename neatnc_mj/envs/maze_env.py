@@ -118,6 +118,10 @@ class MazeEnv(gym.Env):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
+        return self._start()
+
+    def _start(self) -> tuple[np.ndarray, dict[str, Any]]:
+        """Draw the movers' phases, put the robot on the start, and observe."""
         self._phases = self.np_random.uniform(0.0, 2 * np.pi, len(self.maze.movers))
         self._state = self.sim.reset(phases=self._phases)
         self._t = 0
@@ -215,11 +219,7 @@ class RandomMazeEnv(MazeEnv):
         else:
             maze = generate(int(self.np_random.integers(2**31)), self.knobs)
         self.use_maze(maze)
-        self._phases = self.np_random.uniform(0.0, 2 * np.pi, len(self.maze.movers))
-        self._state = self.sim.reset(phases=self._phases)
-        self._t = 0
-        self._return = 0.0
-        return self._obs(), self._info()
+        return self._start()
 
     def _info(self, terms: dict[str, float] | None = None) -> dict[str, Any]:
         return {**super()._info(terms), "maze": self.maze.name}
