@@ -130,8 +130,12 @@ class Geometry(BorderModel):
         self._occ = Occupancy(spine(boxes) if self.walls == "spine" else boxes, radius)
         if self.movers == "spine":
             self._radii = np.zeros_like(self._radii)
+        self._points = self._occ.segments and not self._radii.any()
+        """Segments and points only (the ``spine`` model): the compiled test."""
 
     def border(self, poses: np.ndarray, movers: np.ndarray) -> np.ndarray:
+        if self._points:
+            return self._occ.points_border(poses, movers)
         discs = np.concatenate(
             [movers, np.broadcast_to(self._radii, movers.shape[:-1])[..., None]], -1
         )

@@ -71,6 +71,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from neatnc_mj import kernels
+
 __all__ = ["BORDER", "HEAD", "N_CELLS", "PLACE", "SPEED", "encode", "encode_batch"]
 
 N_CELLS: int = 21
@@ -201,10 +203,10 @@ def encode_trusted(
     """``encode_batch`` without obstacle points and without its input checks, for callers that
     hold finite float64 arrays of the right shapes already (the simulator, every step): the
     same numbers, bit for bit."""
-    n = len(poses)
-    out = np.empty((n, N_CELLS))
-    _encode_into(out.reshape(-1), poses, speeds, goal, np.zeros((n, 0, 2)), radius, v_max)
-    return out
+    off = kernels.goal_offsets(poses, goal)
+    angle = np.arctan2(off[1], off[0])  # numpy's, as in ``_encode_into``
+    angle -= poses[:, 2]
+    return kernels.goal_cells(poses, speeds, off, angle, radius, v_max)
 
 
 def _encode_into(

@@ -84,7 +84,8 @@ def run_episode(
     if len(policies) != n:
         raise ValueError(f"need {n} policies, one per agent, got {len(policies)}")
     maze = sim.maze
-    goal = np.asarray(maze.goal)
+    goal = np.asarray(maze.goal, dtype=np.float64)
+    zone = maze.see_zone
     state = sim.reset(phases=phases)
     total = fit.Fitness(n)
     steps = np.zeros(n, dtype=np.int64)
@@ -109,17 +110,9 @@ def run_episode(
         # like any output beyond +-1, and NaN (inf * 0) counts as 0 = no command
         np.nan_to_num(actions, copy=False, nan=0.0, posinf=1.0, neginf=-1.0)
         new = sim.step(actions)
-        terms = fit.step_terms(
-            state.pose[idx, :2],
-            new.pose[idx, :2],
-            actions[idx, 0],
-            t,
-            new.collided[idx],
-            new.arrived[idx],
-            goal,
-            maze.see_zone,
+        total.add_step(
+            idx, state.pose, new.pose, actions[:, 0], t, new.collided, new.arrived, goal, zone
         )
-        total.add(idx, terms)
         steps[idx] += 1
         state = new
         if traces:

@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from neatnc_mj.kernels import add_step_terms
+
 CM = 100.0
 """Metres -> paper px (cm)."""
 SEE_ZONE_BONUS = 10.0
@@ -21,6 +23,19 @@ GOAL_TIME_BONUS = 5.0
 COLLISION_PENALTY = -100.0
 EPISODE_STEPS = 1000
 TERMS = ("displacement", "see_zone", "smoothness", "goal", "collision")
+_CONSTS = np.array(
+    [
+        CM,
+        SEE_ZONE_HALF_BOX,
+        SEE_ZONE_BONUS,
+        SMOOTHNESS,
+        GOAL_BONUS,
+        GOAL_TIME_BONUS,
+        EPISODE_STEPS,
+        COLLISION_PENALTY,
+    ],
+    dtype=np.float64,
+)
 
 
 def displacement(prev: np.ndarray, cur: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -91,12 +106,41 @@ class Fitness:
     sums: dict[str, np.ndarray] = field(init=False)
 
     def __post_init__(self) -> None:
-        self.sums = {k: np.zeros(self.n) for k in TERMS}
+        self._table = np.zeros((len(TERMS), self.n))
+        self.sums = dict(zip(TERMS, self._table, strict=True))
 
     def add(self, idx: np.ndarray, terms: dict[str, np.ndarray]) -> None:
         """Add one step's terms of agents ``idx``."""
         for k in TERMS:
             self.sums[k][idx] += terms[k]
+
+    def add_step(
+        self,
+        idx: np.ndarray,
+        prev: np.ndarray,
+        cur: np.ndarray,
+        out0: np.ndarray,
+        t: int,
+        collided: np.ndarray,
+        arrived: np.ndarray,
+        goal_pos: np.ndarray,
+        zone: tuple[float, float, float, float],
+    ) -> None:
+        """``add(idx, step_terms(...))`` in one compiled loop, the same sums bit for bit; the
+        arrays hold every agent (n, ...), ``idx`` picks those that ran."""
+        add_step_terms(
+            self._table,
+            idx,
+            prev,
+            cur,
+            out0,
+            t,
+            collided,
+            arrived,
+            goal_pos,
+            np.asarray(zone),
+            _CONSTS,
+        )
 
     @property
     def total(self) -> np.ndarray:

@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from neatnc_mj.kernels import segments_border
+
 EPS = 1e-9
 """Tolerance (m) of the feasibility tests: a shape touching a cell's edge fires both cells."""
 
@@ -250,7 +252,26 @@ class Occupancy:
         self.radius = float(radius)
         self._square = _square_candidates(self.radius)
         self._ends = box_ends(self.boxes)
+        self._grid = _grid(self.radius)
         """Walls of zero width (the ``spine`` model) as segments: the faster, equal test."""
+
+    @property
+    def segments(self) -> bool:
+        """Whether every box is a segment (zero width): then ``points_border`` applies."""
+        return self._ends is not None
+
+    def points_border(
+        self, poses: np.ndarray, points: np.ndarray, compiled: bool = True
+    ) -> np.ndarray:
+        """``border`` where every box is a segment and every disc a point (the ``spine`` model):
+        ``points`` (M, 2) or (n, M, 2). Compiled (``neatnc_mj.kernels``) unless ``compiled`` is
+        False: the numpy reference, equal to it."""
+        if not compiled:
+            discs = np.concatenate([points, np.zeros((*points.shape[:-1], 1))], -1)
+            return self.border(poses, discs)
+        n = len(poses)
+        pts = points if points.ndim == 3 else np.broadcast_to(points, (n, *points.shape))
+        return segments_border(poses, self._ends, pts, self._grid, self.radius)
 
     def border(self, poses: np.ndarray, discs: np.ndarray) -> np.ndarray:
         """(n, 9) float 0/1 border grids of ``poses`` (n, 3); ``discs`` (M, 3) shared by every

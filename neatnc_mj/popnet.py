@@ -26,6 +26,8 @@ from neat import activations as act
 from neat import aggregations as agg
 from neat.nn import FeedForwardNetwork, RecurrentNetwork
 
+from neatnc_mj.kernels import PRODUCT, RELU, SIGMOID, SUM, TANH, population_step
+
 _ZERO, _ONE = 0, 1
 """Slots that always hold 0.0 and 1.0 (the start and the padding of sums and products)."""
 
@@ -159,23 +161,27 @@ class PopulationNet:
             links[li] = (self.size + links[li][0], links[li][1])
             waves[d][j] = (s, a, g, b, r, links)
         self.waves = [_Wave(nodes) for nodes in waves if nodes]
+        self._flat = _flatten(self.waves)
+        """The waves as flat arrays for ``kernels.population_step``, or None where a node uses
+        a function the kernel does not hold (then the numpy waves run)."""
 
     def activate(self, obs: np.ndarray) -> np.ndarray:
         """(n, outputs): one step of every network; ``obs`` (n, inputs)."""
         with np.errstate(all="ignore"):  # overflow and inf * 0 as in Python floats
             return self._activate(obs)
 
-    def _activate(self, obs: np.ndarray) -> np.ndarray:
+    def _activate(self, obs: np.ndarray, compiled: bool = True) -> np.ndarray:
         v = self.values
         v[self.inputs] = obs
-        if not self._snapshot:
+        flat = self._flat if compiled else None
+        both = np.concatenate([v, v]) if self._snapshot else v
+        if flat is not None:
+            population_step(both, *flat)
+        else:
             for wave in self.waves:
-                v[wave.slots] = wave.evaluate(v)
-            return v[self.outputs]
-        both = np.concatenate([v, v])
-        for wave in self.waves:
-            both[wave.slots] = wave.evaluate(both)
-        v[:] = both[: self.size]
+                both[wave.slots] = wave.evaluate(both)
+        if self._snapshot:
+            v[:] = both[: self.size]
         return v[self.outputs]
 
 
@@ -183,3 +189,54 @@ def _put(waves: list[list[tuple]], depth: int, nodes: list[tuple]) -> None:
     while len(waves) <= depth:
         waves.append([])
     waves[depth].extend(nodes)
+
+
+_ACTS = {act.relu_activation: RELU, act.tanh_activation: TANH, act.sigmoid_activation: SIGMOID}
+_AGGS = {agg.sum_aggregation: SUM, agg.product_aggregation: PRODUCT}
+
+
+def _flatten(waves: list[_Wave]) -> tuple[np.ndarray, ...] | None:
+    """``waves`` as the flat arrays of ``kernels.population_step`` (its argument order after
+    ``source``), or None if a node's activation or aggregation is not one the kernel holds."""
+    codes, wave_nodes, wave_groups = [], [0], [0]
+    group_agg, group_rows, group_members, group_links = [], [], [0], [0]
+    members, src, weight = [], [], []
+    for wave in waves:
+        node_act = np.empty(wave.n, dtype=np.intp)
+        for fn, m in wave.acts:
+            if fn not in _ACTS:
+                return None
+            node_act[m] = _ACTS[fn]
+        codes.append(node_act)
+        for fn, mem, s, w, _ in wave.groups:
+            if fn not in _AGGS:
+                return None
+            group_agg.append(_AGGS[fn])
+            group_rows.append(len(s))
+            members.append(mem)
+            group_members.append(group_members[-1] + len(mem))
+            src.append(s.reshape(-1))
+            weight.append(w.reshape(-1))
+            group_links.append(group_links[-1] + s.size)
+        wave_nodes.append(wave_nodes[-1] + wave.n)
+        wave_groups.append(len(group_agg))
+
+    def cat(parts: list[np.ndarray], dtype: type) -> np.ndarray:
+        return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype=dtype)
+
+    ints = np.intp
+    return (
+        np.array(wave_nodes, dtype=ints),
+        cat([w.slots for w in waves], ints),
+        cat([w.bias for w in waves], np.float64),
+        cat([w.response for w in waves], np.float64),
+        cat(codes, ints),
+        np.array(wave_groups, dtype=ints),
+        np.array(group_agg, dtype=ints),
+        np.array(group_rows, dtype=ints),
+        np.array(group_members, dtype=ints),
+        cat(members, ints),
+        np.array(group_links, dtype=ints),
+        cat(src, ints),
+        cat(weight, np.float64),
+    )

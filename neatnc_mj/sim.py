@@ -19,9 +19,18 @@ import numpy as np
 from mujoco import rollout
 
 from neatnc_mj import cells as cells_mod
+from neatnc_mj import kernels
 from neatnc_mj.border import DEFAULT_CELLS, BorderModel, navigation_cells, parse_cells
 from neatnc_mj.maze import Maze
-from neatnc_mj.robot import OMEGA_MAX, RADAR_RANGE, RADIUS, commands, wheel_speeds
+from neatnc_mj.robot import (
+    OMEGA_MAX,
+    RADAR_RANGE,
+    RADIUS,
+    ROLLING_RADIUS,
+    V_MAX,
+    WHEEL_BASE,
+    commands,
+)
 from neatnc_mj.sensors import Radar
 from neatnc_mj.world import CONTROL_DT, MOVER_HEIGHT, ROBOT_PREFIX, TIMESTEP, build_model
 
@@ -261,10 +270,9 @@ class Simulator:
                 buf = self._mocap_own[:r]
                 buf[..., :2] = self.mover_positions(ph)
                 ctrl[:, :, 2:] = buf.reshape(r, k, -1)
-            v, omega = commands(a[running])
-            wl, wr = wheel_speeds(v, omega)
-            ctrl[:, :, 0] = wl[:, None]
-            ctrl[:, :, 1] = wr[:, None]
+            kernels.wheel_controls(
+                a, running, OMEGA_MAX, V_MAX, WHEEL_BASE / 2.0, ROLLING_RADIUS, ctrl
+            )
             states, sens = self._out_state[:r], self._out_sens[:r]
             start = self._state[running]
             self._rollout.rollout(
@@ -285,22 +293,17 @@ class Simulator:
         self.t += 1
         if not r:
             return self.state()
-        t_end = states[:, -1, 0]
-        expect = start[:, 0] + k * self.model.opt.timestep
-        if np.abs(t_end - expect).max() > 1e-9 or not np.isfinite(states[:, -1]).all():
-            bad = running[~np.isclose(t_end, expect, atol=1e-9)]
+        if kernels.diverged(states, start, k * self.model.opt.timestep) >= 0:
+            expect = start[:, 0] + k * self.model.opt.timestep
+            bad = running[~np.isclose(states[:, -1, 0], expect, atol=1e-9)]
             raise SimulationError(
                 f"MuJoCo diverged (and reset) for agent(s) {bad.tolist()} at control step "
                 f"{self.t} in maze {self.maze.name!r}; try a smaller timestep"
             )
-        # sensordata of substep j is measured at the state before it (the state after j - 1)
-        hits = sens[:, :, self._hit_adr] > 0
-        first = np.where(hits.any(1), hits.argmax(1), k)
         prev = self._pose[running, :2].copy()
-        # the final state, or the last one before the touch (none if it touched at once)
-        moved = np.flatnonzero(first > 0)
-        self._state[running[moved]] = states[moved, np.minimum(first[moved], k) - 1]
-        self._collided[running] = first < k
+        # sensordata of substep j is measured at the state before it (the state after j - 1):
+        # keep the final state, or the last one before the touch (none if it touched at once)
+        kernels.keep_until_touch(states, sens, self._hit_adr, running, self._state, self._collided)
         return self._finish_step(running, prev)
 
     def _step_kinematic(self, a: np.ndarray, running: np.ndarray) -> State:
@@ -334,12 +337,19 @@ class Simulator:
     def _finish_step(self, running: np.ndarray, prev: np.ndarray) -> State:
         """Sense the agents that ran, add their path, and mark leaving the arena and arriving."""
         self._sense(running, self._collided[running])
-        self._path[running] += 100.0 * np.hypot(*(self._pose[running, :2] - prev).T)
-        x, y = self._pose[running, 0], self._pose[running, 1]
         w, h = self.maze.size
-        self._collided[running] |= (x < 0) | (x > w) | (y < 0) | (y > h)
-        near = np.hypot(x - self._goal[0], y - self._goal[1]) < self._arrive_dist
-        self._arrived[running] = near & ~self._collided[running]
+        kernels.finish_step(
+            running,
+            self._pose,
+            prev,
+            self._path,
+            self._collided,
+            self._arrived,
+            self._goal,
+            self._arrive_dist,
+            w,
+            h,
+        )
         return self.state()
 
     def reset_agents(self, idx: np.ndarray, phases: np.ndarray) -> State:
@@ -378,24 +388,17 @@ class Simulator:
         (``movers``: (n_movers, 2) shared, or (n, n_movers, 2) per agent): a
         conservative 2D broadphase (walls and movers are vertical prisms taller than the robot),
         with 5 mm to spare for a tilted chassis; MuJoCo decides the contact itself."""
-        w = self._walls
-        dx = np.maximum(np.maximum(w[:, 0] - xy[:, :1], 0.0), xy[:, :1] - w[:, 2])
-        dy = np.maximum(np.maximum(w[:, 1] - xy[:, 1:], 0.0), xy[:, 1:] - w[:, 3])
-        reach = (RADIUS + TOUCH_SLACK) ** 2
-        near = ((dx * dx + dy * dy) < reach).any(1)
-        if len(movers):
-            rel = xy[:, None, :] - (movers if movers.ndim == 3 else movers[None])
-            gap = np.hypot(rel[..., 0], rel[..., 1]) - self._mv[:, 2]
-            near |= (gap < RADIUS + TOUCH_SLACK).any(1)
-        return near
+        each = movers if movers.ndim == 3 else np.broadcast_to(movers, (len(xy), *movers.shape))
+        return kernels.may_touch(xy, self._walls, each, self._mv[:, 2], RADIUS + TOUCH_SLACK)
 
     def _sense(self, idx: np.ndarray, known_hit: np.ndarray) -> None:
         """Pose, speed, final-state contact check, radar and cells for agents ``idx``."""
-        st = self._state[idx]
         q, qv = self._qpos, self._qvel
-        poses = np.stack([st[:, q], st[:, q + 1], headings(st[:, q + 3 : q + 7])], -1)
+        x, y, num, den, speed = kernels.pose_parts(self._state, idx, q, qv)
+        poses = np.empty((len(idx), 3))
+        poses[:, 0], poses[:, 1], poses[:, 2] = x, y, np.arctan2(num, den)  # as ``headings``
         self._pose[idx] = poses
-        self._speed[idx] = np.hypot(st[:, qv], st[:, qv + 1])
+        self._speed[idx] = speed
         m, d, hit = self.model, self._scratch, self._hit_adr
         own = self._own is not None
         movers = self.mover_positions(self._own[idx] if own else None)
@@ -405,7 +408,7 @@ class Simulator:
             # a touch that began in the step's last substep shows only in the final state
             if len(self._mv):
                 d.mocap_pos[:, :2] = movers[j] if own else movers
-            mujoco.mj_setState(m, d, st[j], _STATE)
+            mujoco.mj_setState(m, d, self._state[idx[j]], _STATE)
             mujoco.mj_kinematics(m, d)
             mujoco.mj_collision(m, d)
             mujoco.mj_sensorPos(m, d)  # the contact sensor

@@ -1,0 +1,349 @@
+"""Compiled per-step kernels (numba): the same arithmetic as the numpy code they replace.
+
+The default border-cell model (``spine``) tests every agent against every wall centre line and
+mover centre each control step. In numpy that is a few dozen small array operations per step
+whatever the number of agents (``neatnc_mj.occupancy.segments_fire``); here it is one loop in
+machine code. Only ``+ - * /``, comparisons, ``sin`` and ``cos`` are used, in numpy's order of
+operations (``numpy.sin``/``cos`` and the C library's agree bit for bit on the machines we
+measured; ``exp``, ``tanh``, ``arctan2`` and ``hypot`` do not, so they stay in numpy), so the
+cells are the numpy code's, not just close; ``tests/test_kernels.py`` checks it.
+
+Compiled on first use and cached on disk (numba's ``cache=True``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+EPS = 1e-9
+"""As ``neatnc_mj.occupancy.EPS``."""
+
+
+@njit(cache=True, nogil=True)
+def _span(a: float, d: float, lo: np.ndarray, hi: np.ndarray, t_in: np.ndarray, t_out: np.ndarray):
+    """The parameter interval of the segment ``a + t d`` inside each of the 3 strips."""
+    for k in range(3):
+        if d == 0.0:
+            inside = a >= lo[k] and a <= hi[k]
+            t_in[k] = 0.0 if inside else np.inf
+            t_out[k] = 1.0 if inside else -np.inf
+        else:
+            t1 = (lo[k] - a) / d
+            t2 = (hi[k] - a) / d
+            t_in[k] = min(t1, t2)
+            t_out[k] = max(t1, t2)
+
+
+@njit(cache=True, nogil=True)
+def segments_border(
+    poses: np.ndarray, ends: np.ndarray, movers: np.ndarray, grid: np.ndarray, radius: float
+) -> np.ndarray:
+    """(n, 9) float 0/1 border grids of ``poses`` (n, 3) against segments ``ends`` (W, 4: x0, y0,
+    x1, y1) and points ``movers`` (n, M, 2) (a broadcast view where agents share them): the cells
+    a segment or point enters within ``radius`` (``grid``: ``occupancy._grid(radius)``), as
+    ``occupancy.segments_fire`` decides them."""
+    n, w, m = poses.shape[0], ends.shape[0], movers.shape[1]
+    out = np.zeros((n, 9))
+    lo = grid[:3] - EPS
+    hi = grid[1:] + EPS
+    reach = (radius + EPS) ** 2
+    box = radius + 2 * EPS
+    xin, xout = np.empty(3), np.empty(3)
+    yin, yout = np.empty(3), np.empty(3)
+    for i in range(n):
+        px, py, th = poses[i, 0], poses[i, 1], poses[i, 2]
+        c, s = math.cos(th), math.sin(th)
+        for j in range(w + m):
+            if j < w:
+                x0, y0, x1, y1 = ends[j, 0], ends[j, 1], ends[j, 2], ends[j, 3]
+            else:
+                x0, y0 = movers[i, j - w, 0], movers[i, j - w, 1]
+                x1, y1 = x0, y0
+            # nothing farther than R along either world axis can fire: skip it
+            if min(x0, x1) > px + box or max(x0, x1) < px - box:
+                continue
+            if min(y0, y1) > py + box or max(y0, y1) < py - box:
+                continue
+            dx0, dy0 = x0 - px, y0 - py
+            ax, ay = dx0 * c + dy0 * s, dy0 * c - dx0 * s
+            dx1, dy1 = x1 - px, y1 - py
+            dx, dy = (dx1 * c + dy1 * s) - ax, (dy1 * c - dx1 * s) - ay
+            _span(ax, dx, lo, hi, xin, xout)
+            _span(ay, dy, lo, hi, yin, yout)
+            dd = dx * dx + dy * dy
+            t_near = -(ax * dx + ay * dy) / dd if dd > 0.0 else 0.0
+            for r in range(3):
+                for col in range(3):
+                    t0 = max(max(yin[r], xin[col]), 0.0)
+                    t1 = min(min(yout[r], xout[col]), 1.0)
+                    if not t0 <= t1:
+                        continue
+                    t = min(max(t_near, t0), t1)
+                    x = ax + t * dx
+                    y = ay + t * dy
+                    if x * x + y * y <= reach:
+                        out[i, r * 3 + col] = 1.0
+    return out
+
+
+@njit(cache=True, nogil=True)
+def wheel_controls(
+    actions: np.ndarray,
+    running: np.ndarray,
+    omega_max: float,
+    v_max: float,
+    half_base: float,
+    rolling: float,
+    ctrl: np.ndarray,
+) -> None:
+    """Wheel speeds of the running agents' (angular, linear) actions into ``ctrl[:, :, :2]``
+    for every substep: ``robot.commands`` then ``robot.wheel_speeds``, operation for
+    operation."""
+    for j in range(running.shape[0]):
+        a0, a1 = actions[running[j], 0], actions[running[j], 1]
+        omega = omega_max * min(max(a0, -1.0), 1.0)
+        v = v_max * min(max((a1 + 1.0) * 0.5, 0.0), 1.0)
+        half = omega * half_base
+        wl, wr = (v - half) / rolling, (v + half) / rolling
+        for s in range(ctrl.shape[1]):
+            ctrl[j, s, 0] = wl
+            ctrl[j, s, 1] = wr
+
+
+@njit(cache=True, nogil=True)
+def diverged(states: np.ndarray, start: np.ndarray, span: float) -> int:
+    """The first rollout whose final time is not ``start`` time + ``span`` (MuJoCo resets a
+    diverged simulation) or whose final state is not finite; -1 if none."""
+    k = states.shape[1] - 1
+    for j in range(states.shape[0]):
+        if abs(states[j, k, 0] - (start[j, 0] + span)) > 1e-9:
+            return j
+        for v in states[j, k]:
+            if not math.isfinite(v):
+                return j
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def keep_until_touch(
+    states: np.ndarray,
+    sens: np.ndarray,
+    hit: int,
+    running: np.ndarray,
+    state: np.ndarray,
+    collided: np.ndarray,
+) -> None:
+    """Each running agent's new state: the rollout's last, or the last before the substep whose
+    contact sensor fired (none if the first did); that agent has collided."""
+    k = states.shape[1]
+    for j in range(running.shape[0]):
+        first = k
+        for s in range(k):
+            if sens[j, s, hit] > 0:
+                first = s
+                break
+        if first > 0:
+            state[running[j]] = states[j, first - 1]
+        collided[running[j]] = first < k
+
+
+@njit(cache=True, nogil=True)
+def pose_parts(state: np.ndarray, idx: np.ndarray, qpos: int, qvel: int) -> np.ndarray:
+    """(5, n) of agents ``idx``: x, y, the two arguments of the heading's ``arctan2`` (as
+    ``sim.headings`` computes them from the quaternion; numpy's ``arctan2`` is not the C
+    library's, so the caller takes it) and the planar speed (``hypot``, the C library's in both)."""
+    out = np.empty((5, idx.shape[0]))
+    for j in range(idx.shape[0]):
+        st = state[idx[j]]
+        w, x, y, z = st[qpos + 3], st[qpos + 4], st[qpos + 5], st[qpos + 6]
+        out[0, j] = st[qpos]
+        out[1, j] = st[qpos + 1]
+        out[2, j] = 2.0 * (w * z + x * y)
+        out[3, j] = 1.0 - 2.0 * (y * y + z * z)
+        out[4, j] = math.hypot(st[qvel], st[qvel + 1])
+    return out
+
+
+@njit(cache=True, nogil=True)
+def goal_offsets(poses: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """(2, n) goal minus each agent's position (the arguments of the head direction)."""
+    out = np.empty((2, poses.shape[0]))
+    for i in range(poses.shape[0]):
+        out[0, i] = goal[0] - poses[i, 0]
+        out[1, i] = goal[1] - poses[i, 1]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def goal_cells(
+    poses: np.ndarray,
+    speeds: np.ndarray,
+    off: np.ndarray,
+    angle: np.ndarray,
+    radius: float,
+    v_max: float,
+) -> np.ndarray:
+    """(n, 21) cells without obstacles (``cells.encode_batch`` with no points), from the goal
+    offsets ``off`` (2, n) and the goal's angle in the agent frame ``angle`` (n,): the place
+    grid, head direction and speed, as ``cells._encode_into`` computes them."""
+    n = poses.shape[0]
+    out = np.zeros((n, 21))
+    side = 2.0 * radius / 3.0
+    for i in range(n):
+        c, s = math.cos(poses[i, 2]), math.sin(poses[i, 2])
+        dx, dy = off[0, i], off[1, i]
+        col = np.floor((dx * c + dy * s + radius) / side)
+        row = np.floor((dy * c - dx * s + radius) / side)
+        col, row = min(max(col, 0.0), 2.0), min(max(row, 0.0), 2.0)
+        if dx * dx + dy * dy <= radius * radius:
+            out[i, 9 + int(row * 3.0 + col)] = 1.0
+        out[i, 18] = math.sin(angle[i])
+        out[i, 19] = math.cos(angle[i])
+        out[i, 20] = min(max(speeds[i] / v_max, 0.0), 1.0)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def may_touch(
+    xy: np.ndarray, walls: np.ndarray, movers: np.ndarray, radii: np.ndarray, reach: float
+) -> np.ndarray:
+    """(n,) whether a disc of radius ``reach`` at ``xy`` (n, 2) reaches an axis-aligned wall
+    (W, 4: x0, y0, x1, y1) or a mover disc (``movers`` (n, M, 2), ``radii`` (M,)): the
+    simulator's conservative broadphase before MuJoCo's own contact test."""
+    n = xy.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    r2 = reach * reach
+    for i in range(n):
+        px, py = xy[i, 0], xy[i, 1]
+        for w in range(walls.shape[0]):
+            dx = max(max(walls[w, 0] - px, 0.0), px - walls[w, 2])
+            dy = max(max(walls[w, 1] - py, 0.0), py - walls[w, 3])
+            if dx * dx + dy * dy < r2:
+                out[i] = True
+                break
+        if out[i]:
+            continue
+        for m in range(radii.shape[0]):
+            if math.hypot(px - movers[i, m, 0], py - movers[i, m, 1]) - radii[m] < reach:
+                out[i] = True
+                break
+    return out
+
+
+RELU, TANH, SIGMOID = 0, 1, 2
+"""Activation codes of ``population_step``."""
+SUM, PRODUCT = 0, 1
+"""Aggregation codes of ``population_step``."""
+
+
+@njit(cache=True, nogil=True)
+def population_step(
+    source: np.ndarray,
+    wave_nodes: np.ndarray,
+    slots: np.ndarray,
+    bias: np.ndarray,
+    response: np.ndarray,
+    act: np.ndarray,
+    wave_groups: np.ndarray,
+    group_agg: np.ndarray,
+    group_rows: np.ndarray,
+    group_members: np.ndarray,
+    members: np.ndarray,
+    group_links: np.ndarray,
+    src: np.ndarray,
+    weight: np.ndarray,
+) -> None:
+    """One step of ``popnet.PopulationNet``'s waves on ``source`` (in place), as its numpy
+    ``_Wave.evaluate`` computes them: each group's (rows, members) link table (row 0 the start
+    value) reduced row by row, ``bias + response * s``, then neat-python's activation.
+
+    Wave ``w`` holds nodes ``wave_nodes[w]:wave_nodes[w + 1]`` and groups
+    ``wave_groups[w]:wave_groups[w + 1]``; group ``g`` has ``group_rows[g]`` rows over the
+    members ``members[group_members[g]:group_members[g + 1]]`` (node indices in the wave), its
+    link table row-major at ``src``/``weight[group_links[g]:]``."""
+    s = np.empty(slots.shape[0])
+    for wv in range(wave_nodes.shape[0] - 1):
+        n0, n1 = wave_nodes[wv], wave_nodes[wv + 1]
+        for g in range(wave_groups[wv], wave_groups[wv + 1]):
+            m0, m1 = group_members[g], group_members[g + 1]
+            m, base = m1 - m0, group_links[g]
+            for c in range(m):
+                acc = source[src[base + c]] * weight[base + c]
+                for r in range(1, group_rows[g]):
+                    t = source[src[base + r * m + c]] * weight[base + r * m + c]
+                    acc = acc + t if group_agg[g] == SUM else acc * t
+                s[n0 + members[m0 + c]] = acc
+        for j in range(n0, n1):
+            z = bias[j] + response[j] * s[j]
+            if act[j] == RELU:
+                s[j] = z if z > 0.0 else 0.0
+            else:
+                zk = z * (2.5 if act[j] == TANH else 5.0)
+                zk = zk if zk < 60.0 else 60.0
+                zk = zk if zk > -60.0 else -60.0
+                s[j] = math.tanh(zk) if act[j] == TANH else 1.0 / (1.0 + math.exp(-zk))
+        for j in range(n0, n1):
+            source[slots[j]] = s[j]
+
+
+@njit(cache=True, nogil=True)
+def add_step_terms(
+    sums: np.ndarray,
+    idx: np.ndarray,
+    prev: np.ndarray,
+    cur: np.ndarray,
+    out0: np.ndarray,
+    t: int,
+    collided: np.ndarray,
+    arrived: np.ndarray,
+    goal: np.ndarray,
+    zone: np.ndarray,
+    consts: np.ndarray,
+) -> None:
+    """Add one step's five terms (``fitness.step_terms``, in its ``TERMS`` order) of agents
+    ``idx`` to ``sums`` (5, n); ``prev``, ``cur`` (n, 2+) positions (m), ``out0`` (n,),
+    ``collided``, ``arrived`` (n,) of every agent; ``consts``: cm per m, the see-zone half box
+    and bonus, the smoothness factor, the goal bonus, time bonus and episode steps, the
+    collision penalty. numpy's sums of two add from 0.0: so do these."""
+    cm, h, zone_bonus, smooth, goal_bonus, time_bonus, steps, crash = consts
+    x0, y0, x1, y1 = zone[0], zone[1], zone[2], zone[3]
+    for j in range(idx.shape[0]):
+        i = idx[j]
+        px, py, cx, cy = prev[i, 0], prev[i, 1], cur[i, 0], cur[i, 1]
+        gx, gy = goal[0] - px, goal[1] - py
+        norm = math.sqrt((0.0 + gx * gx) + gy * gy)
+        dot = (0.0 + (cx - px) * gx) + (cy - py) * gy
+        sums[0, i] += cm * (dot / norm if norm > 0 else 0.0)
+        inside = (cx + h > x0) and (cx - h < x1) and (cy + h > y0) and (cy - h < y1)
+        sums[1, i] += zone_bonus if inside else 0.0
+        sums[2, i] += -smooth * abs(out0[i])
+        sums[3, i] += (goal_bonus + time_bonus * (steps - float(t))) if arrived[i] else 0.0
+        sums[4, i] += crash if collided[i] else 0.0
+
+
+@njit(cache=True, nogil=True)
+def finish_step(
+    running: np.ndarray,
+    pose: np.ndarray,
+    prev: np.ndarray,
+    path: np.ndarray,
+    collided: np.ndarray,
+    arrived: np.ndarray,
+    goal: np.ndarray,
+    arrive_dist: float,
+    width: float,
+    height: float,
+) -> None:
+    """For the agents that ran: add the step's distance (cm) to ``path``, mark leaving the
+    ``width`` x ``height`` arena as a collision and arriving within ``arrive_dist`` of the goal
+    (unless collided). ``prev`` (r, 2): their positions before the step."""
+    for j in range(running.shape[0]):
+        i = running[j]
+        x, y = pose[i, 0], pose[i, 1]
+        path[i] += 100.0 * math.hypot(x - prev[j, 0], y - prev[j, 1])
+        collided[i] |= (x < 0) | (x > width) | (y < 0) | (y > height)
+        near = math.hypot(x - goal[0], y - goal[1]) < arrive_dist
+        arrived[i] = near and not collided[i]
