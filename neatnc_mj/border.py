@@ -133,6 +133,11 @@ class Geometry(BorderModel):
         self._points = self._occ.segments and not self._radii.any()
         """Segments and points only (the ``spine`` model): the compiled test."""
 
+    def __setstate__(self, state: dict) -> None:
+        """Unpickle, filling what older versions did not keep (a PPO checkpoint's simulator)."""
+        self.__dict__.update(state)
+        self._points = self._occ.segments and not self._radii.any()
+
     def border(self, poses: np.ndarray, movers: np.ndarray) -> np.ndarray:
         if self._points:
             return self._occ.points_border(poses, movers)

@@ -255,6 +255,11 @@ class Occupancy:
         self._grid = _grid(self.radius)
         """Walls of zero width (the ``spine`` model) as segments: the faster, equal test."""
 
+    def __setstate__(self, state: dict) -> None:
+        """Unpickle, filling what older versions did not keep (a PPO checkpoint's simulator)."""
+        self.__dict__.update(state)
+        self._grid = _grid(self.radius)
+
     @property
     def segments(self) -> bool:
         """Whether every box is a segment (zero width): then ``points_border`` applies."""

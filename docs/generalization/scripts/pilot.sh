@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Generalisation pilot (issue 14): train on 30 generated mazes (3 per generation, paper budget),
-# evaluate on 100 held-out generated mazes and on the paper's three. One core, niced.
+# evaluate on 100 held-out generated mazes and on the paper's three. One core per shell.
 cd "$(dirname "$0")/../../.." && { [ ! -f .venv/bin/activate ] || . .venv/bin/activate; }
 TRAIN="random:30@0:movers=1"; HELD="random:100@1000:movers=1"
 for algo in neat-nc neat; do
@@ -12,8 +12,8 @@ for algo in neat-nc neat; do
     [ -f $d/eval-paper.json ] || neatnc evaluate $d --mazes smaze,dynamic,zigzag --phases 3 --out $d/eval-paper.json --quiet
   done
 done
-for obs in radar cells; do
-  for s in 0 1; do
+for obs in ${OBS:-radar cells}; do  # OBS=cells runs one observation only (two shells, two cores)
+  for s in 0 1 2 3 4; do
     d=runs/gen/ppo-$obs-s$s
     [ -f $d/result.json ] || neatnc train-ppo --observation $obs --train-mazes "$TRAIN" --envs 8 --steps 500000 \
       --seed $s --out $d --quiet || neatnc train-ppo --resume $d --quiet
