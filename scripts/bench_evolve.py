@@ -6,11 +6,12 @@ first use is timed on its own): with one worker, timing MuJoCo's rollout (which 
 but mj_step substeps) beside the run's wall time; with one worker again and with two, one after
 the other, for the parallel efficiency (agent-steps/s of two workers over twice that of one).
 Results of all runs must be equal (the evaluation does not depend on the number of workers).
-Beside them, what the machine itself allows: two processes running bare ``mj_step`` at once
-against one alone (the ceiling of any two-worker efficiency here), and the start of the worker
-processes, which a two-worker run pays and a one-worker run does not:
+Beside them: two such runs at once with one worker each (how ``neatnc experiment --jobs 2``
+uses two cores for many seeds), what the machine itself allows (two processes running bare
+``mj_step`` at once against one alone: the ceiling of any two-worker efficiency here), and the
+start of the worker processes, which a two-worker run pays and a one-worker run does not:
 
-    python scripts/bench_evolve.py [--maze smaze] [--algo neat-nc] [--workers 2]
+    python scripts/bench_evolve.py [--maze smaze] [--algo neat-nc] [--workers 2] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -83,6 +84,22 @@ def ceiling(workers: int, steps: int = 200_000, repeats: int = 5) -> float:
     return statistics.median(ratios)
 
 
+def _one_run(spec: RunSpec) -> tuple[int, float]:
+    r, wall = run(spec, 1)
+    return r["agent_steps"], wall
+
+
+def concurrent_runs(spec: RunSpec, jobs: int) -> float:
+    """Agent-steps/s of ``jobs`` copies of the run at once, one worker each (what
+    ``neatnc experiment --jobs`` does with seeds), in a pool started and warmed beforehand."""
+    with mp.get_context("spawn").Pool(jobs) as pool:
+        warm = RunSpec(spec.maze, spec.algo, 1, 4, spec.seed)
+        pool.map(_one_run, [warm] * jobs, chunksize=1)
+        t0 = time.perf_counter()
+        done = pool.map(_one_run, [spec] * jobs, chunksize=1)
+        return sum(steps for steps, _ in done) / (time.perf_counter() - t0)
+
+
 def _ready(_: int) -> int:
     import neatnc_mj.evolve  # noqa: F401  (what a worker imports for its first task)
 
@@ -105,6 +122,7 @@ def main() -> None:
     p.add_argument("--pop", type=int, default=50)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=os.cpu_count() or 2)
+    p.add_argument("--repeats", type=int, default=3)
     a = p.parse_args()
     spec = RunSpec(a.maze, a.algo, a.generations, a.pop, a.seed)
 
@@ -125,34 +143,57 @@ def main() -> None:
     rollout.Rollout.rollout = timed
     r1, wall_timed = run(spec, 1)
     rollout.Rollout.rollout = inner
-    r1b, wall1 = run(spec, 1)
-    rn, walln = run(spec, a.workers)
-    keys = ("best_fitness", "agent_steps", "path_length", "final_best_fitness", "generations")
-    same = all(r1[k] == r1b[k] == rn[k] for k in keys)
-    steps = r1["agent_steps"]
-    rate1, raten = steps / wall1, steps / walln
     start = worker_start(a.workers)
-    top = ceiling(a.workers)
+    # this machine's speed drifts by 20% within minutes: every ratio is taken within one
+    # repeat (one worker, then the alternatives right after it) and the median reported
+    rows = []
+    for _ in range(a.repeats):
+        r1b, wall1 = run(spec, 1)
+        rn, walln = run(spec, a.workers)
+        rate1 = r1["agent_steps"] / wall1
+        together = concurrent_runs(spec, a.workers)
+        rows.append(
+            (
+                rate1,
+                r1["agent_steps"] / walln,
+                walln,
+                together / (a.workers * rate1),
+                ceiling(a.workers, repeats=1),
+                r1b,
+                rn,
+            )
+        )
+    keys = ("best_fitness", "agent_steps", "path_length", "final_best_fitness", "generations")
+    same = all(r1[k] == row[5][k] == row[6][k] for row in rows for k in keys)
+    steps = r1["agent_steps"]
+    med = statistics.median
+    rate1, raten, walln = med(r[0] for r in rows), med(r[1] for r in rows), med(r[2] for r in rows)
+    eff = med(r[1] / (a.workers * r[0]) for r in rows)
+    busy = med(steps / max(r[2] - start, 1e-9) / (a.workers * r[0]) for r in rows)
+    together, top = med(r[3] for r in rows), med(r[4] for r in rows)
     print(
         f"{a.algo} on {a.maze}, pop {a.pop}, {r1['generations']} of {a.generations} generations, "
         f"seed {a.seed}: best fitness {r1['best_fitness']:.0f}, success {r1['success']}, "
-        f"{steps:,} agent-steps; equal results with 1 and {a.workers} workers: {same}"
+        f"{steps:,} agent-steps; equal results with 1 and {a.workers} workers: {same}; medians "
+        f"of {a.repeats} repeats"
     )
     print(
-        f"1 worker         : {rate1:,.0f} agent-steps/s ({wall1:.1f} s); in mj_step "
+        f"1 worker         : {rate1:,.0f} agent-steps/s; in mj_step "
         f"{spent[0] / wall_timed:.0%}, outside {1 - spent[0] / wall_timed:.0%} "
         f"(timed run: {spent[0]:.1f} of {wall_timed:.1f} s in mujoco.rollout)"
     )
-    eff = raten / (a.workers * rate1)
-    busy = steps / max(walln - start, 1e-9) / (a.workers * rate1)
     print(
         f"{a.workers} workers        : {raten:,.0f} agent-steps/s ({walln:.1f} s); efficiency "
         f"{eff:.0%} of {a.workers} x one worker; {busy:.0%} without the {start:.1f} s the "
         f"workers take to start"
     )
     print(
+        f"{a.workers} runs at once   : one worker each (neatnc experiment --jobs {a.workers}): "
+        f"{together:.0%} of {a.workers} x one"
+    )
+    print(
         f"machine ceiling  : {a.workers} processes of bare mj_step at once run at {top:.0%} of "
-        f"{a.workers} x one alone (median of 5)"
+        f"{a.workers} x one alone"
     )
     print(
         f"start-up         : importing the package {imports:.2f} s; the compiled kernels' first "
