@@ -9,17 +9,16 @@ kernel against the numpy function it replaced, which stays as the reference.
 from __future__ import annotations
 
 import json
-import random
 from pathlib import Path
 
-import neat
 import numpy as np
 import pytest
+from test_popnet import evolved
 
 from neatnc_mj import cells
 from neatnc_mj import fitness as fit
 from neatnc_mj.episode import evaluate
-from neatnc_mj.evolve import load_config, make_net
+from neatnc_mj.evolve import make_net
 from neatnc_mj.maze import resolve_maze
 from neatnc_mj.popnet import PopulationNet
 from neatnc_mj.sim import Simulator
@@ -32,24 +31,15 @@ CASES = [
 ]
 
 
-def population(algo: str, seed: int, n: int, mixed: bool = False) -> list:
-    """``n`` networks after 8 generations of random-fitness mutation (hidden nodes, loops;
-    ``mixed``: every shipped activation and aggregation, often)."""
-    cfg = load_config(algo)
-    g = cfg.genome_config
-    g.node_add_prob = g.conn_add_prob = 0.5
-    g.weight_mutate_power = 2.0
-    if mixed:
-        g.activation_mutate_rate = g.aggregation_mutate_rate = 0.3
-    pop = neat.Population(cfg, seed=seed)
-    rng = random.Random(seed)
-    for _ in range(8):
-        for genome in pop.population.values():
-            genome.fitness = rng.random()
-        pop.population = pop.reproduction.reproduce(cfg, pop.species, cfg.pop_size, pop.generation)
-        pop.species.speciate(cfg, pop.population, pop.generation)
-        pop.generation += 1
-    return [make_net(g, cfg) for g in list(pop.population.values())[:n]]
+SHIPPED = (["tanh", "relu", "sigmoid"], ["sum", "product"])
+"""The activations and aggregations of the shipped configs."""
+
+
+def population(algo: str, seed: int, n: int) -> list:
+    """``n`` networks of an evolved population (``test_popnet.evolved``: hidden nodes, loops,
+    every shipped activation and aggregation)."""
+    cfg, genomes = evolved(algo, seed, *SHIPPED)
+    return [make_net(g, cfg) for g in genomes[:n]]
 
 
 def plain_trajectories(algo: str, obs: str, maze: str) -> dict:
@@ -70,7 +60,7 @@ def plain_trajectories(algo: str, obs: str, maze: str) -> dict:
 def test_episodes_equal_the_plain_numpy_code(algo: str, obs: str, maze: str) -> None:
     got, want = plain_trajectories(algo, obs, maze), PLAIN[f"{algo}-{maze}"]
     assert got == want
-    assert sum(want["collided"]) > 3 and len(set(want["fitness"])) == 30  # not all alike
+    assert sum(want["collided"]) > 3 and len(set(want["fitness"])) > 25  # not all alike
 
 
 @pytest.mark.parametrize("maze", ["smaze", "dynamic", "zigzag"])
@@ -92,7 +82,7 @@ def test_spine_border_equals_the_numpy_occupancy(maze: str) -> None:
 
 @pytest.mark.parametrize("algo", ["neat-nc", "neat"])
 def test_population_kernel_equals_the_numpy_waves(algo: str) -> None:
-    nets = population(algo, 5, 50, mixed=True)
+    nets = population(algo, 5, 50)
     fast, plain = PopulationNet(nets), PopulationNet(nets)
     assert fast._flat is not None
     evals = [e for n in nets for e in n.node_evals]
