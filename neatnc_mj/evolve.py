@@ -173,23 +173,26 @@ class Evaluator:
         self, genomes: Sequence[Any], phases: np.ndarray, maze: Maze | None = None
     ) -> EpisodeResult:
         """One episode of every genome in ``maze`` (default: the evaluator's)."""
-        maze = self.maze if maze is None else maze
+        return self.many(genomes, [(self.maze if maze is None else maze, phases)])[0]
+
+    def many(
+        self, genomes: Sequence[Any], episodes: Sequence[tuple[Maze, np.ndarray]]
+    ) -> list[EpisodeResult]:
+        """One episode of every genome in each (maze, phases) of ``episodes``: all mazes' chunks
+        go to the workers as one batch (a worker that finishes a chunk takes the next), and the
+        results are those of one maze at a time."""
         chunks = [list(c) for c in np.array_split(np.arange(len(genomes)), self.workers) if len(c)]
         tasks = [
-            (
-                maze,
-                self.algo,
-                self.config_path,
-                [genomes[i] for i in c],
-                phases,
-                (),
-                self.options,
-            )
+            (maze, self.algo, self.config_path, [genomes[i] for i in c], ph, (), self.options)
+            for maze, ph in episodes
             for c in chunks
         ]
         if self._pool is None:
-            return merge([_eval_task(t) for t in tasks])
-        return merge(self._pool.map(_eval_task, tasks))
+            done = [_eval_task(t) for t in tasks]
+        else:
+            done = self._pool.map(_eval_task, tasks, chunksize=1)
+        k = len(chunks)
+        return [merge(done[i : i + k]) for i in range(0, len(done), k)]
 
     def close(self) -> None:
         if self._pool is not None:
@@ -445,7 +448,7 @@ def _loop(
                 pick = mrng.choice(len(train), spec.mazes_per_generation, replace=False)
                 chosen = [train[int(i)] for i in pick]
                 phases = [world.uniform(0.0, 2 * np.pi, len(m.movers)) for m in chosen]
-                per_maze = [evaluator(genomes, ph, m) for m, ph in zip(chosen, phases, strict=True)]
+                per_maze = evaluator.many(genomes, list(zip(chosen, phases, strict=True)))
                 res = mean_result(per_maze)
             plist = phases.tolist() if chosen is None else [ph.tolist() for ph in phases]
             best_i = 0
