@@ -12,8 +12,10 @@ for algo in neat-nc neat; do
     [ -f $d/eval-paper.json ] || neatnc evaluate $d --mazes smaze,dynamic,zigzag --phases 3 --out $d/eval-paper.json --quiet
   done
 done
-for obs in ${OBS:-radar cells}; do  # OBS=cells runs one observation only (two shells, two cores)
-  for s in 0 1 2 3 4; do
+# OBS=cells runs one observation only, SEEDS="3 4" some seeds only (shells side by side on
+# disjoint seeds use one core each)
+for obs in ${OBS:-radar cells}; do
+  for s in ${SEEDS:-0 1 2 3 4}; do
     d=runs/gen/ppo-$obs-s$s
     [ -f $d/result.json ] || neatnc train-ppo --observation $obs --train-mazes "$TRAIN" --envs 8 --steps 500000 \
       --seed $s --out $d --quiet || neatnc train-ppo --resume $d --quiet
