@@ -69,7 +69,7 @@ def _view(display: str, *args: str) -> subprocess.Popen:
 
 @pytest.mark.parametrize("live", [False, True], ids=["replay", "live"])
 def test_viewer_shows_the_robot_and_its_path(display: str, run: Path, tmp_path: Path, live) -> None:
-    proc = _view(display, str(run), "--seconds", "12", *(["--live"] if live else []))
+    proc = _view(display, str(run), "--seconds", "20", *(["--live"] if live else []))
 
     def parts(img: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r, g, b = img[..., 0], img[..., 1], img[..., 2]
@@ -79,14 +79,15 @@ def test_viewer_shows_the_robot_and_its_path(display: str, run: Path, tmp_path: 
         return robot, path, floor
 
     try:
-        # a loaded machine starts the viewer late: look every 1.5 s from 5 s on
+        # a loaded machine starts the viewer late and draws slowly: look every 1.5 s from 5 s
+        # on, until 18 s of its 20
         t0 = time.monotonic()
         time.sleep(5)
         while True:
             img = _screenshot(display, tmp_path / "shot.png")
             robot, path, floor = parts(img)
             done = floor.sum() > 50_000 and robot.sum() > 30 and path.sum() > 10
-            if done or time.monotonic() - t0 > 10:
+            if done or time.monotonic() - t0 > 18:
                 break
             time.sleep(1.5)
         out, err = proc.communicate(timeout=60)
