@@ -1,12 +1,17 @@
 """Compiled per-step kernels (numba): the same arithmetic as the numpy code they replace.
 
-The default border-cell model (``spine``) tests every agent against every wall centre line and
-mover centre each control step. In numpy that is a few dozen small array operations per step
-whatever the number of agents (``neatnc_mj.occupancy.segments_fire``); here it is one loop in
-machine code. Only ``+ - * /``, comparisons, ``sin`` and ``cos`` are used, in numpy's order of
-operations (``numpy.sin``/``cos`` and the C library's agree bit for bit on the machines we
-measured; ``exp``, ``tanh``, ``arctan2`` and ``hypot`` do not, so they stay in numpy), so the
-cells are the numpy code's, not just close; ``tests/test_kernels.py`` checks it.
+Each control step the simulator, the population's networks and the fitness do a few dozen
+small array operations whatever the number of agents; here each piece is one loop in machine
+code: the ``spine`` border cells (``occupancy.segments_fire``), the wheel controls, the rollout's
+divergence check and touch handling, pose and speed, the touch broadphase, the goal cells
+(``cells.encode_trusted``), ``popnet.PopulationNet``'s waves and the fitness terms.
+
+Every kernel does numpy's operations in numpy's order, so the numbers are the numpy code's bit
+for bit, not just close (``tests/test_kernels.py`` replays episodes recorded by the numpy code).
+The functions used agree bit for bit between the C library and what they replace (``sin``,
+``cos`` and ``hypot`` with numpy's; ``tanh`` and ``exp`` with Python's ``math``, which
+neat-python calls); numpy's own ``arctan2`` and ``exp`` do not (its SIMD versions round
+differently), so those stay numpy calls between kernels.
 
 Compiled on first use and cached on disk (numba's ``cache=True``).
 """
