@@ -130,13 +130,16 @@ class Geometry(BorderModel):
         self._occ = Occupancy(spine(boxes) if self.walls == "spine" else boxes, radius)
         if self.movers == "spine":
             self._radii = np.zeros_like(self._radii)
+        self._derive()
+
+    def _derive(self) -> None:
         self._points = self._occ.segments and not self._radii.any()
         """Segments and points only (the ``spine`` model): the compiled test."""
 
     def __setstate__(self, state: dict) -> None:
         """Unpickle, filling what older versions did not keep (a PPO checkpoint's simulator)."""
         self.__dict__.update(state)
-        self._points = self._occ.segments and not self._radii.any()
+        self._derive()
 
     def border(self, poses: np.ndarray, movers: np.ndarray) -> np.ndarray:
         if self._points:

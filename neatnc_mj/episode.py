@@ -85,7 +85,7 @@ def run_episode(
         raise ValueError(f"need {n} policies, one per agent, got {len(policies)}")
     maze = sim.maze
     goal = np.asarray(maze.goal, dtype=np.float64)
-    zone = maze.see_zone
+    zone = np.asarray(maze.see_zone, dtype=np.float64)
     state = sim.reset(phases=phases)
     total = fit.Fitness(n)
     steps = np.zeros(n, dtype=np.int64)

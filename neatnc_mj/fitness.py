@@ -124,7 +124,7 @@ class Fitness:
         collided: np.ndarray,
         arrived: np.ndarray,
         goal_pos: np.ndarray,
-        zone: tuple[float, float, float, float],
+        zone: tuple[float, float, float, float] | np.ndarray,
     ) -> None:
         """``add(idx, step_terms(...))`` in one compiled loop, the same sums bit for bit; the
         arrays hold every agent (n, ...), ``idx`` picks those that ran."""
@@ -138,7 +138,7 @@ class Fitness:
             collided,
             arrived,
             goal_pos,
-            np.asarray(zone),
+            np.asarray(zone, dtype=np.float64),  # no copy for the episode's array
             _CONSTS,
         )
 

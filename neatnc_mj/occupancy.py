@@ -251,8 +251,8 @@ class Occupancy:
         self.boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 5)
         self.radius = float(radius)
         self._square = _square_candidates(self.radius)
-        self._ends = box_ends(self.boxes)
         self._grid = _grid(self.radius)
+        self._ends = box_ends(self.boxes)
         """Walls of zero width (the ``spine`` model) as segments: the faster, equal test."""
 
     def __setstate__(self, state: dict) -> None:
