@@ -13,6 +13,10 @@ close: a link's input is ``value * weight``; ``sum`` adds the inputs left to rig
 ``tanh`` and ``sigmoid`` clamp as neat-python does and call ``math.tanh`` and ``math.exp`` per
 node (numpy's own ``tanh`` and ``exp`` round differently in the last bit). Any other activation or
 aggregation function is called per node, as neat-python calls it.
+
+Where every node uses the shipped functions (sum, product; tanh, sigmoid, relu), the waves run
+as one compiled loop instead (``kernels.population_step``, the same arithmetic in the same
+order; ``tests/test_kernels.py``); otherwise the numpy waves above.
 """
 
 from __future__ import annotations
