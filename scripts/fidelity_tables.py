@@ -4,7 +4,9 @@ Every folder under ROOT that holds ``rows/`` (one ``neatnc experiment`` per vari
 line per (algorithm, maze): its sensing (from ``experiment.json``), runs, success of the winner
 and of the final generation's best (the paper's convention), each with a 95% Clopper-Pearson
 interval and Fisher's exact test against the paper's rate (its 30 runs), mean fitness and the
-mean path of the successful runs. The tables replace what lies between the markers
+mean path of the successful runs. A CSV under ROOT named ``<maze>.csv`` with the columns of
+``docs/fidelity/scripts/authors.py`` (the authors' own 2D code, seeded runs) becomes a line of
+its own, set ``authors``. The tables replace what lies between the markers
 ``<!-- tables:begin -->`` and ``<!-- tables:end -->`` in OUT (or are printed).
 
     python scripts/fidelity_tables.py docs/fidelity/results docs/experiment/results \
@@ -14,6 +16,7 @@ mean path of the successful runs. The tables replace what lies between the marke
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import re
 from pathlib import Path
@@ -75,6 +78,35 @@ def variant_lines(root: Path) -> list[dict]:
     return out
 
 
+def authors_lines(root: Path) -> list[dict]:
+    """One record per CSV of the authors' own code under ``root`` (its name is the maze)."""
+    out = []
+    for path in sorted(root.rglob("*.csv")):
+        with path.open() as f:
+            rows = list(csv.DictReader(f))
+        if not rows or "success_winner" not in rows[0]:
+            continue
+        ok = [r for r in rows if r["success_winner"] == "1"]
+        final = [r for r in rows if r["success_final"] == "1"]
+        out.append(
+            {
+                "folder": path.as_posix(),
+                "set": "authors",
+                "algo": "neat-nc",
+                "maze": path.stem,
+                "sensing": "authors' 2D code",
+                "n": len(rows),
+                "k": len(ok),
+                "k_final": len(final),
+                "fitness": float(np.mean([float(r["best_fitness"]) for r in rows])),
+                # their code records the path of the final generation's best agent
+                "path": float(np.mean([float(r["path_length"]) for r in final])) if final else None,
+                "seeds": sorted(int(r["seed"]) for r in rows),
+            }
+        )
+    return out
+
+
 def table(lines: list[dict]) -> str:
     head = (
         "| maze | algorithm | sensing | set | runs | success (winner), 95% CI | Fisher p vs paper "
@@ -103,7 +135,8 @@ def main() -> None:
     ap.add_argument("roots", type=Path, nargs="+", help="folders holding results folders")
     ap.add_argument("--out", type=Path, help="Markdown file whose tables section to replace")
     a = ap.parse_args()
-    text = table([v for root in a.roots for v in variant_lines(root)])
+    lines = [v for root in a.roots for v in variant_lines(root) + authors_lines(root)]
+    text = table(lines)
     if a.out is None:
         print(text)
         return
