@@ -4,15 +4,19 @@ Their ``main.py`` runs 30 unseeded runs of one hard-coded maze at 60 frames a se
 window. This driver imports their modules unchanged and only: draws no window
 (``SDL_VIDEODRIVER=dummy``), lifts the frame cap and the 2 s pause after each generation, picks
 the maze, seeds Python's and numpy's global generators per run (their code uses both), and
-records per generation the best agent's fitness and whether it reached the goal.
+keeps a list of the agents each generation makes (a subclass of their ``Agent`` that changes
+nothing else) to know which genome reached the goal.
 
     python authors.py REPO --maze 3 --runs 30 --out authors-zigzag.csv
 
 ``REPO`` is a checkout of HHNM/NEAT-NC (``fetch`` brings it); run it in a virtual environment
 with their requirements (neat-python 1.1.0, numpy 1.26, pygame 2.1.3 on Python 3.11).
-A row per run: ``success_final`` is the paper's convention (the final generation's best agent
-reached the goal), ``success_winner`` whether the run's best genome reached the goal in the
-generation it scored its fitness in (what our rows call ``success``).
+A row per run: ``best_fitness`` and ``path_length`` as their ``main.py`` records them (the
+winner's fitness; the path of the final generation's best agent), ``success_final`` the paper's
+convention (their ``best_reached_goal``: the final generation's best agent reached the goal),
+``success_winner`` whether the run's best genome reached the goal in the episode that gave it
+its fitness (what our rows call ``success``); per generation the best fitness and whether that
+genome reached the goal.
 """
 
 from __future__ import annotations
@@ -51,12 +55,25 @@ def main() -> None:
     authors.FPS = 0  # clock.tick(0): no frame cap
     make_maze = authors.create_maze
     authors.create_maze = lambda Environment=1: make_maze(Environment=args.maze)
+    made: list = []
+
+    class Agent(authors.Agent):
+        def __init__(self, *args, **kwargs) -> None:
+            super().__init__(*args, **kwargs)
+            made.append(self)
+
+    authors.Agent = Agent
     generations: list[tuple[float, int]] = []
+    episodes: dict[int, tuple[float, int]] = {}  # genome key -> its latest (fitness, reached)
 
     def eval_genomes(genomes, config) -> None:
+        made.clear()
         authors.eval_genomes(genomes, config)
-        best = max(g.fitness for _, g in genomes)
-        generations.append((best, int(authors.best_reached_goal)))
+        assert len(made) == len(genomes), "their eval_genomes makes one agent per genome"
+        for (key, genome), agent in zip(genomes, made, strict=True):
+            episodes[key] = (genome.fitness, int(agent.reached_goal))
+        key, best = max(genomes, key=lambda kg: kg[1].fitness)
+        generations.append((best.fitness, episodes[key][1]))
 
     done = set()
     if args.out.exists():
@@ -84,6 +101,7 @@ def main() -> None:
         random.seed(seed)
         np.random.seed(seed)  # noqa: NPY002 (their code draws from the global generator)
         generations.clear()
+        episodes.clear()
         start = time.time()
         config = neat.Config(
             neat.DefaultGenome,
@@ -94,14 +112,15 @@ def main() -> None:
         )
         population = neat.Population(config)
         winner = population.run(eval_genomes, args.generations)
-        best_gen = max(range(len(generations)), key=lambda k: generations[k][0])
+        fitness, reached = episodes[winner.key]
+        assert fitness == winner.fitness, "the winner's fitness is its latest episode's"
         row = [
             seed,
             round(time.time() - start, 1),
             round(winner.fitness, 3),
             round(authors.best_agent_length, 3),
             int(authors.best_reached_goal),
-            generations[best_gen][1],
+            reached,
             " ".join(f"{b:.1f}" for b, _ in generations),
             " ".join(str(r) for _, r in generations),
         ]
