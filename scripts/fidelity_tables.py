@@ -6,8 +6,10 @@ and of the final generation's best (the paper's convention), each with a 95% Clo
 interval and Fisher's exact test against the paper's rate (its 30 runs), mean fitness and the
 mean path of the successful runs. A CSV under ROOT named ``<maze>.csv`` with the columns of
 ``docs/fidelity/scripts/authors.py`` (the authors' own 2D code, seeded runs) becomes a line of
-its own, set ``authors``. The tables replace what lies between the markers
-``<!-- tables:begin -->`` and ``<!-- tables:end -->`` in OUT (or are printed).
+its own, set ``authors``: its winner is the best genome ever (its best generation's best), its
+path the final generation's best agent's (what their code records). The tables replace what
+lies between the markers ``<!-- tables:begin -->`` and ``<!-- tables:end -->`` in OUT (or are
+printed).
 
     python scripts/fidelity_tables.py docs/fidelity/results docs/experiment/results \
         --out docs/fidelity.md
@@ -86,7 +88,11 @@ def authors_lines(root: Path) -> list[dict]:
             rows = list(csv.DictReader(f))
         if not rows or "success_winner" not in rows[0]:
             continue
-        ok = [r for r in rows if r["success_winner"] == "1"]
+        # the winner as our rows define it: the best genome ever, in the episode that gave its
+        # fitness (neat-python's own winner is re-scored whenever it survives as an elite)
+        best = [[float(v) for v in r["generation_best"].split()] for r in rows]
+        reached = [[v == "1" for v in r["generation_reached"].split()] for r in rows]
+        ok = [r for r, b, g in zip(rows, best, reached, strict=True) if g[int(np.argmax(b))]]
         final = [r for r in rows if r["success_final"] == "1"]
         out.append(
             {
@@ -98,7 +104,7 @@ def authors_lines(root: Path) -> list[dict]:
                 "n": len(rows),
                 "k": len(ok),
                 "k_final": len(final),
-                "fitness": float(np.mean([float(r["best_fitness"]) for r in rows])),
+                "fitness": float(np.mean([max(b) for b in best])),
                 # their code records the path of the final generation's best agent
                 "path": float(np.mean([float(r["path_length"]) for r in final])) if final else None,
                 "seeds": sorted(int(r["seed"]) for r in rows),

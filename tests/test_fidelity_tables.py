@@ -27,10 +27,12 @@ def test_a_table_line_per_variant_and_for_the_authors_code(tmp_path: Path) -> No
     with (tmp_path / "results" / "zigzag.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(AUTHORS_COLUMNS)
-        # 21 of 30 runs reach the goal by both conventions: the paper's 70%, Fisher p = 1
+        # 21 of 30 runs' best genome ever reaches the goal (the paper's 70%, Fisher p = 1), in
+        # generation 1; in the final generation only 15 still do
         for seed in range(30):
-            ok = int(seed < 21)
-            w.writerow([seed, 60.0, 6000.0 if ok else 300.0, 2100.0, ok, ok, "", ""])
+            ok, final = int(seed < 21), int(seed < 15)
+            best = f"100.0 {6000.0 if ok else 300.0} 250.0"
+            w.writerow([seed, 60.0, 5.0, 2100.0, final, final, best, f"0 {ok} {final}"])
 
     cmd = [sys.executable, str(SCRIPT), str(tmp_path / "results")]
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
@@ -38,6 +40,7 @@ def test_a_table_line_per_variant_and_for_the_authors_code(tmp_path: Path) -> No
     assert len(lines) == 2
     authors = next(line for line in lines if "authors" in line).split(" | ")
     assert authors[5] == "21/30 = 70% [51, 85]" and authors[6] == "1"
+    assert authors[7].startswith("15/30 = 50%")
     assert authors[10] == f"{(21 * 6000 + 9 * 300) / 30:,.0f} / 6,268"
     spine = next(line for line in lines if "`spine`" in line).split(" | ")
     assert spine[4] == "3" and spine[5].startswith("2/3 = 67%") and spine[7].startswith("1/3")

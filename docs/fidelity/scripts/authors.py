@@ -14,9 +14,11 @@ with their requirements (neat-python 1.1.0, numpy 1.26, pygame 2.1.3 on Python 3
 A row per run: ``best_fitness`` and ``path_length`` as their ``main.py`` records them (the
 winner's fitness; the path of the final generation's best agent), ``success_final`` the paper's
 convention (their ``best_reached_goal``: the final generation's best agent reached the goal),
-``success_winner`` whether the run's best genome reached the goal in the episode that gave it
-its fitness (what our rows call ``success``); per generation the best fitness and whether that
-genome reached the goal.
+``success_winner`` whether neat-python's winner reached the goal in its latest episode
+(neat-python keeps the winner by reference, so an elite re-scored in a later generation carries
+its latest fitness: that is their ``best_fitness``); per generation the best fitness and whether
+that genome reached the goal (the best genome ever, as our rows count it, is the best
+generation's best).
 """
 
 from __future__ import annotations
