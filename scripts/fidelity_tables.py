@@ -12,7 +12,7 @@ lies between the markers ``<!-- tables:begin -->`` and ``<!-- tables:end -->`` i
 printed).
 
     python scripts/fidelity_tables.py docs/fidelity/results docs/experiment/results \
-        --out docs/fidelity.md
+        docs/fidelity/authors --out docs/fidelity.md
 """
 
 from __future__ import annotations
