@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 import mujoco
+import numpy as np
 
 from neatnc_mj.maze import Maze
 from neatnc_mj.robot import robot_xml_path
@@ -141,3 +142,49 @@ def world_xml(maze: Maze, **kwargs: float | bool) -> str:
     spec = build_spec(maze, **kwargs)
     spec.compile()
     return spec.to_xml()
+
+
+XML_TOLERANCE = 1e-5
+"""MJCF text holds 6 significant digits: a model read back from it is this close to the spec's."""
+
+
+def model_differences(
+    a: mujoco.MjModel, b: mujoco.MjModel, tol: float = XML_TOLERANCE
+) -> list[str]:
+    """The fields in which two compiled models differ (empty if none): every count and array of
+    ``MjModel`` (bodies, geoms, joints, actuators, sensors, sizes, positions, masses, names, ...)
+    and the physics options; real fields within ``tol`` (absolute and relative)."""
+    out = []
+    for name in dir(a):
+        if name.startswith("_"):
+            continue
+        try:
+            x, y = getattr(a, name), getattr(b, name)
+        except Exception:  # a property this MuJoCo only computes on demand
+            continue
+        if name == "opt":
+            x, y = _fields(x), _fields(y)
+        elif not isinstance(x, (int, float, bytes)) and not hasattr(x, "dtype"):
+            continue
+        if not _same(x, y, tol):
+            out.append(name)
+    return out
+
+
+def _fields(obj: object) -> dict[str, object]:
+    return {
+        k: getattr(obj, k)
+        for k in dir(obj)
+        if not k.startswith("_") and not callable(getattr(obj, k))
+    }
+
+
+def _same(x: object, y: object, tol: float) -> bool:
+    if isinstance(x, dict):
+        return x.keys() == y.keys() and all(_same(x[k], y[k], tol) for k in x)
+    x, y = np.asarray(x), np.asarray(y)
+    if x.shape != y.shape:
+        return False
+    if x.dtype.kind in "fc":
+        return bool(np.allclose(x, y, rtol=tol, atol=tol, equal_nan=True))
+    return bool(np.array_equal(x, y))

@@ -1,21 +1,29 @@
 """The compiled kernels (``neatnc_mj.kernels``) give the plain numpy code's numbers, bit for bit.
 
 Episodes: 30 evolved networks per case, 400 steps, in the dynamic maze and the zigzag, with
-cells and with radar, against ``tests/data/plain_trajectories.json``, recorded by the numpy-only
-code before the kernels (commit f4efdd4; ``plain_trajectories`` below made it). Pieces: each
-kernel against the numpy function it replaced, which stays as the reference.
+cells and with radar, run twice in this process, with this MuJoCo: once compiled and once on the
+numpy twin of every kernel (``plain_path``); the two must agree bit for bit. Recorded episodes
+guard the trajectories themselves: ``locked_trajectories.json`` (the lock's versions on this
+project's machine, with their fingerprint) bit for bit where the fingerprint matches, and
+``plain_trajectories.json`` (the numpy-only code before the kernels, commit f4efdd4, MuJoCo
+4.0.1 on a machine whose CPU was not recorded). Where bits cannot be expected, every agent's
+outcome must be the same and fitness and path within ``TOLERANCE``, and a warning says the bits
+were not checked. Pieces: each kernel against the numpy function it
+replaced, which stays as the reference.
 """
 
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
+from plain_path import TWINS, plain_path
 from test_popnet import evolved
 
-from neatnc_mj import cells
+from neatnc_mj import cells, kernels
 from neatnc_mj import fitness as fit
 from neatnc_mj.episode import evaluate
 from neatnc_mj.evolve import make_net
@@ -56,11 +64,98 @@ def plain_trajectories(algo: str, obs: str, maze: str) -> dict:
     }
 
 
-@pytest.mark.parametrize(("algo", "obs", "maze"), CASES)
-def test_episodes_equal_the_plain_numpy_code(algo: str, obs: str, maze: str) -> None:
-    got, want = plain_trajectories(algo, obs, maze), PLAIN[f"{algo}-{maze}"]
-    assert got == want
+TOLERANCE = (1e-4, 1e-6)
+"""Absolute (cm) and relative tolerance on fitness and path where recorded episodes came from
+another machine or MuJoCo (the f4efdd4 episodes here: 1.7e-7 cm at most under the same MuJoCo
+4.0.1 and numpy, 4e-8 relative under 4.1.0; every outcome the same)."""
+
+LOCKED = Path(__file__).parent / "data" / "locked_trajectories.json"
+"""The same episodes recorded with the lock (``constraints.txt``) on this project's machine, with
+that environment's fingerprint: bit for bit where the fingerprint matches."""
+
+
+def fingerprint() -> dict[str, str]:
+    """What the bits of an episode depend on: the numeric libraries and the CPU's features."""
+    import hashlib
+    import platform
+    from importlib import metadata
+
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+        flags = next(ln for ln in text.splitlines() if ln.startswith("flags"))
+        model = next(ln for ln in text.splitlines() if ln.startswith("model name"))
+        cpu = model.split(":", 1)[1].strip() + " " + hashlib.sha1(flags.encode()).hexdigest()[:8]
+    except (OSError, StopIteration):
+        cpu = platform.processor() or platform.machine()
+    libs = {k: metadata.version(k) for k in ("mujoco", "numpy", "numba", "llvmlite")}
+    return {**libs, "machine": platform.machine(), "cpu": cpu}
+
+
+def check_recorded(got: dict, want: dict, exact: bool, why: str) -> None:
+    """Bit for bit if ``exact``; else every outcome and fitness and path within ``TOLERANCE``,
+    with a warning that says the bits were not checked, and why."""
     assert sum(want["collided"]) > 3 and len(set(want["fitness"])) > 25  # not all alike
+    if exact:
+        assert got == want
+        return
+    warnings.warn(f"{why}: outcomes and fitness within tolerance checked, not bits", stacklevel=2)
+    for key in ("steps", "arrived", "collided"):
+        assert got[key] == want[key], key
+    atol, rtol = TOLERANCE
+    for key in ("fitness", "path"):
+        g, w = (np.array([float.fromhex(x) for x in v[key]]) for v in (got, want))
+        np.testing.assert_allclose(g, w, rtol=rtol, atol=atol, err_msg=key)
+
+
+@pytest.mark.parametrize(("algo", "obs", "maze"), CASES)
+def test_compiled_episodes_equal_the_numpy_path(
+    algo: str, obs: str, maze: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    compiled = plain_trajectories(algo, obs, maze)
+    with monkeypatch.context() as m:
+        plain_path(m)
+        assert all(getattr(kernels, k) is f for k, f in TWINS.items())
+        plain = plain_trajectories(algo, obs, maze)
+    assert compiled == plain
+    assert sum(plain["collided"]) > 3 and len(set(plain["fitness"])) > 25  # not all alike
+
+
+def test_the_numpy_path_is_the_one_that_runs(monkeypatch: pytest.MonkeyPatch) -> None:
+    compiled = plain_trajectories("neat-nc", "cells", "dynamic")
+    plain_path(monkeypatch)
+    twin = kernels.finish_step
+
+    def off(running, pose, prev, path, *rest):  # a twin one ulp away: the episode must show it
+        twin(running, pose, prev, path, *rest)
+        path[running] = np.nextafter(path[running], np.inf)
+
+    monkeypatch.setattr(kernels, "finish_step", off)
+    assert plain_trajectories("neat-nc", "cells", "dynamic")["path"] != compiled["path"]
+
+
+@pytest.mark.parametrize(("algo", "obs", "maze"), CASES)
+def test_episodes_equal_the_recorded_numpy_episodes(algo: str, obs: str, maze: str) -> None:
+    # the numpy-only code's own episodes: its machine's CPU is not recorded, so never bits
+    got, want = plain_trajectories(algo, obs, maze), PLAIN[f"{algo}-{maze}"]
+    why = f"episodes recorded by the numpy-only code (MuJoCo {PLAIN['mujoco']}, another machine)"
+    check_recorded(got, want, False, why)
+
+
+@pytest.mark.parametrize(("algo", "obs", "maze"), CASES)
+def test_episodes_equal_the_locked_episodes(algo: str, obs: str, maze: str) -> None:
+    locked = json.loads(LOCKED.read_text())
+    got, want = plain_trajectories(algo, obs, maze), locked[f"{algo}-{maze}"]
+    now = fingerprint()
+    diff = {k: f"{k} {v} here, {locked['fingerprint'].get(k)} recorded" for k, v in now.items()}
+    diff = {k: v for k, v in diff.items() if now[k] != locked["fingerprint"].get(k)}
+    check_recorded(got, want, not diff, f"another environment ({'; '.join(diff.values())})")
+
+
+def record_locked() -> None:
+    """Write ``LOCKED`` (``python tests/test_kernels.py``, in a venv made with the lock)."""
+    out = {"made_by": "tests/test_kernels.py::record_locked", "fingerprint": fingerprint()}
+    out |= {f"{a}-{m}": plain_trajectories(a, o, m) for a, o, m in CASES}
+    LOCKED.write_text(json.dumps(out, indent=1) + "\n")
 
 
 @pytest.mark.parametrize("maze", ["smaze", "dynamic", "zigzag"])
@@ -131,3 +226,7 @@ def test_goal_cells_equal_the_numpy_encoding() -> None:
             fast = cells.encode_trusted(poses[:k], speeds[:k], goal, 1.0)
             plain = cells.encode_batch(poses[:k], speeds[:k], goal, np.zeros((k, 0, 2)))
             assert fast.tobytes() == plain.tobytes()
+
+
+if __name__ == "__main__":
+    record_locked()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import mujoco
 import numpy as np
 import pytest
@@ -20,7 +22,14 @@ from neatnc_mj.robot import (
     wheel_speeds,
 )
 from neatnc_mj.sim import settled_state
-from neatnc_mj.world import GROUP_MARKER, GROUP_OBSTACLE, TIMESTEP, build_model, world_xml
+from neatnc_mj.world import (
+    GROUP_MARKER,
+    GROUP_OBSTACLE,
+    TIMESTEP,
+    build_model,
+    model_differences,
+    world_xml,
+)
 
 
 @pytest.mark.parametrize("name", PAPER_MAZES)
@@ -48,14 +57,27 @@ def test_world_compiles_and_holds_the_maze(name: str) -> None:
 
 @pytest.mark.parametrize("name", PAPER_MAZES)
 def test_committed_world_files_match_the_generator(name: str) -> None:
+    # compared as compiled models, not as text: each MuJoCo release writes its own XML
     path = asset_dir() / f"{name}.xml"
-    assert path.read_text() == world_xml(paper_maze(name)), (
+    committed = mujoco.MjModel.from_xml_path(str(path))
+    generated = build_model(paper_maze(name))
+    assert model_differences(committed, generated) == [], (
         f"{path} is stale: run python scripts/generate_worlds.py"
     )
-    m = mujoco.MjModel.from_xml_path(str(path))
-    ref = build_model(paper_maze(name))
-    for attr in ("geom_size", "geom_pos", "body_mass", "actuator_gainprm", "sensor_type"):
-        np.testing.assert_allclose(getattr(m, attr), getattr(ref, attr), err_msg=attr)
+
+
+def test_the_model_comparison_sees_a_moved_wall_a_mass_and_a_timestep() -> None:
+    maze = paper_maze("dynamic")
+    base = build_model(maze)
+    assert model_differences(mujoco.MjModel.from_xml_string(world_xml(maze)), base) == []
+    moved = build_model(
+        replace(maze, walls=(replace(maze.walls[0], x1=maze.walls[0].x1 + 0.01), *maze.walls[1:]))
+    )
+    assert {"geom_size", "geom_pos"} <= set(model_differences(moved, base))
+    assert "opt" in model_differences(build_model(maze, timestep=0.005), base)
+    heavy = build_model(maze)
+    heavy.body_mass[1] += 1e-3
+    assert model_differences(heavy, base) == ["body_mass"]
 
 
 def test_robot_asset() -> None:

@@ -1,0 +1,118 @@
+"""The numpy twin of every compiled kernel, and a switch that runs a whole episode on them.
+
+``neatnc_mj.kernels`` promises numpy's numbers bit for bit. The kernels whose numpy function
+lives on in the package (``occupancy.points_border(compiled=False)``,
+``PopulationNet._activate(compiled=False)``, ``fitness.step_terms``, ``cells.encode_batch``)
+use it; the others (wheel controls, divergence check, touch handling, pose, broadphase, end of
+step) have their twin here, written as the numpy code they replaced. ``plain_path(monkeypatch)``
+swaps all of them in, so a test can run the same episode both ways in one process, with the
+same MuJoCo: what it compares is the kernels, not a MuJoCo release.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from neatnc_mj import cells, kernels
+from neatnc_mj import fitness as fit
+from neatnc_mj.occupancy import Occupancy
+from neatnc_mj.popnet import PopulationNet
+
+
+def wheel_controls(actions, running, omega_max, v_max, half_base, rolling, ctrl) -> None:
+    a = actions[running]
+    omega = omega_max * np.clip(a[:, 0], -1.0, 1.0)
+    v = v_max * np.clip((a[:, 1] + 1.0) * 0.5, 0.0, 1.0)
+    half = omega * half_base
+    ctrl[:, :, 0] = ((v - half) / rolling)[:, None]
+    ctrl[:, :, 1] = ((v + half) / rolling)[:, None]
+
+
+def diverged(states, start, span) -> int:
+    last = states[:, -1]
+    bad = (np.abs(last[:, 0] - (start[:, 0] + span)) > 1e-9) | ~np.isfinite(last).all(1)
+    return int(np.argmax(bad)) if bad.any() else -1
+
+
+def keep_until_touch(states, sens, hit, running, state, collided) -> None:
+    fired = sens[:, :, hit] > 0
+    k = states.shape[1]
+    first = np.where(fired.any(1), np.argmax(fired, 1), k)
+    keep = first > 0
+    state[running[keep]] = states[np.flatnonzero(keep), first[keep] - 1]
+    collided[running] = first < k
+
+
+def pose_parts(state, idx, qpos, qvel) -> np.ndarray:
+    st = state[idx]
+    w, x, y, z = (st[:, qpos + i] for i in range(3, 7))
+    return np.stack(
+        [
+            st[:, qpos],
+            st[:, qpos + 1],
+            2.0 * (w * z + x * y),
+            1.0 - 2.0 * (y * y + z * z),
+            np.hypot(st[:, qvel], st[:, qvel + 1]),
+        ]
+    )
+
+
+def may_touch(xy, walls, movers, radii, reach) -> np.ndarray:
+    px, py = xy[:, :1], xy[:, 1:2]
+    dx = np.maximum(np.maximum(walls[:, 0] - px, 0.0), px - walls[:, 2])
+    dy = np.maximum(np.maximum(walls[:, 1] - py, 0.0), py - walls[:, 3])
+    near = (dx * dx + dy * dy < reach * reach).any(1)
+    if len(radii):
+        d = np.hypot(px - movers[:, :, 0], py - movers[:, :, 1]) - radii
+        near |= (d < reach).any(1)
+    return near
+
+
+def finish_step(running, pose, prev, path, collided, arrived, goal, arrive_dist, width, height):
+    x, y = pose[running, 0], pose[running, 1]
+    path[running] += 100.0 * np.hypot(x - prev[:, 0], y - prev[:, 1])
+    collided[running] |= (x < 0) | (x > width) | (y < 0) | (y > height)
+    near = np.hypot(x - goal[0], y - goal[1]) < arrive_dist
+    arrived[running] = near & ~collided[running]
+
+
+def encode_trusted(poses, speeds, goal, radius, v_max=0.30):
+    empty = np.zeros((len(poses), 0, 2))
+    return cells.encode_batch(poses, speeds, goal, empty, radius=radius, v_max=v_max)
+
+
+def add_step(self, idx, prev, cur, out0, t, collided, arrived, goal_pos, zone) -> None:
+    terms = fit.step_terms(
+        prev[idx, :2], cur[idx, :2], out0[idx], t, collided[idx], arrived[idx], goal_pos, zone
+    )
+    self.add(idx, terms)
+
+
+TWINS = {
+    "wheel_controls": wheel_controls,
+    "diverged": diverged,
+    "keep_until_touch": keep_until_touch,
+    "pose_parts": pose_parts,
+    "may_touch": may_touch,
+    "finish_step": finish_step,
+}
+"""The kernels the simulator calls, by name, and their numpy twins."""
+
+
+def plain_path(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Run the simulator, cells, networks and fitness on numpy only (until the test ends)."""
+    for name, twin in TWINS.items():
+        monkeypatch.setattr(kernels, name, twin)
+    monkeypatch.setattr(cells, "encode_trusted", encode_trusted)
+    monkeypatch.setattr(fit.Fitness, "add_step", add_step)
+    plain_points = Occupancy.points_border
+    monkeypatch.setattr(
+        Occupancy,
+        "points_border",
+        lambda self, p, q, compiled=True: plain_points(self, p, q, False),
+    )
+    plain_net = PopulationNet._activate
+    monkeypatch.setattr(
+        PopulationNet, "_activate", lambda self, obs, compiled=True: plain_net(self, obs, False)
+    )
