@@ -8,8 +8,10 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from neatnc_mj.errors import NeatncError
 
-class UserError(Exception):
+
+class UserError(NeatncError):
     """A problem with the user's input: printed as one line, exit status 2."""
 
 
@@ -40,6 +42,16 @@ def add_tensorboard_arg(s: argparse.ArgumentParser, what: str) -> None:
         "--tensorboard",
         metavar="DIR",
         help=f"write TensorBoard event files ({what}) to DIR (needs the ppo extra)",
+    )
+
+
+def add_trust_arg(s: argparse.ArgumentParser) -> None:
+    """``--trust-checkpoint``: read a resume file this user's key did not sign."""
+    s.add_argument(
+        "--trust-checkpoint",
+        action="store_true",
+        help="read checkpoint.pkl even if your key did not sign it (a pickle can run code: "
+        "only for files you trust)",
     )
 
 
@@ -153,12 +165,10 @@ def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``neatnc``: user errors print one line and exit 2."""
-    from neatnc_mj.maze import MazeError
-
     args = build_parser().parse_args(argv)
     try:
         args.func(args)
-    except (UserError, MazeError) as e:
+    except NeatncError as e:
         print(f"neatnc {args.command}: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from neatnc_mj.cli import UserError, add_sensing_args, add_tensorboard_arg
+from neatnc_mj.cli import UserError, add_sensing_args, add_tensorboard_arg, add_trust_arg
 
 
 def _summary(result: dict[str, Any], out: Path) -> str:
@@ -80,6 +80,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
             resume=bool(args.resume),
             on_generation=on_generation,
             tensorboard=args.tensorboard,
+            trust_checkpoint=args.trust_checkpoint,
         )
     except EvolveError as e:
         raise UserError(str(e)) from None
@@ -112,6 +113,13 @@ def cmd_replay(args: argparse.Namespace) -> None:
         f"{'collided' if r['collided'] else 'no collision'}, {r['steps']} steps\n"
         f"terms: {terms}"
     )
+    if r["reproduces"]:
+        print(f"reproduces the stored fitness {r['stored_fitness']:.1f}")
+    else:
+        print(
+            f"does not reproduce the stored fitness {r['stored_fitness']!r} (now "
+            f"{r['fitness']!r}){r['version_note'] or ': the run files or the code changed'}"
+        )
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -151,6 +159,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"evaluation processes (default: all {os.cpu_count()} cores)",
     )
     s.add_argument("--resume", metavar="RUN", help="continue the run in folder RUN")
+    add_trust_arg(s)
     s.add_argument("--video", action="store_true", help="write the winner's video best.mp4")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_evolve)

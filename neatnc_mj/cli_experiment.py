@@ -7,7 +7,7 @@ import signal
 import sys
 from pathlib import Path
 
-from neatnc_mj.cli import UserError, add_sensing_args, add_tensorboard_arg
+from neatnc_mj.cli import UserError, add_sensing_args, add_tensorboard_arg, add_trust_arg
 
 
 def _split(text: str) -> list[str]:
@@ -87,6 +87,7 @@ def cmd_experiment(args: argparse.Namespace) -> None:
             budget,
             args.first_seed,
             args.tensorboard,
+            args.trust_checkpoint,
         )
         prog = run_experiment(
             jobs,
@@ -168,6 +169,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_sensing_args(s)
     add_tensorboard_arg(s, "every run in its own subfolder DIR/KEY")
+    add_trust_arg(s)
     s.add_argument("--jobs", type=int, help="runs at once (default: every core)")
     s.add_argument("--backend", default="local", choices=["local", "ray"], help="local or ray")
     s.add_argument(

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from neatnc_mj.cli import UserError, add_sensing_args, add_tensorboard_arg
+from neatnc_mj.cli import UserError, add_sensing_args, add_tensorboard_arg, add_trust_arg
 
 
 def cmd_train_ppo(args: argparse.Namespace) -> None:
@@ -54,6 +54,7 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
             resume=bool(args.resume),
             on_progress=on_progress,
             tensorboard=args.tensorboard,
+            trust_checkpoint=args.trust_checkpoint,
         )
     except PPOError as e:
         raise UserError(str(e)) from None
@@ -107,5 +108,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_sensing_args(s, motion=False)
     add_tensorboard_arg(s, "SB3's rollout and train scalars")
     s.add_argument("--resume", metavar="RUN", help="continue the PPO run in folder RUN")
+    add_trust_arg(s)
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_train_ppo)

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import pickle
 import sys
 import warnings
 from collections.abc import Iterable, Iterator
@@ -20,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from neatnc_mj.cli import UserError
+from neatnc_mj.cli import UserError, add_trust_arg
 
 if TYPE_CHECKING:  # the command line starts without importing mujoco
     from neatnc_mj.episode import Trace
@@ -28,6 +27,9 @@ if TYPE_CHECKING:  # the command line starts without importing mujoco
 
 FITNESS_TOL = 1e-6
 """How far a re-simulated fitness may be from the stored one (paper units)."""
+POLICY_RTOL = 1e-7
+"""The same for a PPO policy, relative: its float32 network goes through torch's CPU kernels,
+which round in other ways on other CPUs (1e-8 relative seen between two x86-64 machines)."""
 
 
 @dataclass
@@ -103,7 +105,11 @@ def _options(spec: dict[str, Any]) -> dict[str, Any]:
     return {**_sensing(spec), "motion": spec.get("motion", "physics")}
 
 
-def _mismatch(message: str, strict: bool) -> None:
+def _mismatch(message: str, strict: bool, run: Path | None = None) -> None:
+    if run is not None:
+        from neatnc_mj.evolve import version_note
+
+        message += version_note(run)
     if strict:
         raise UserError(message)
     warnings.warn(message + " (drawn anyway)", stacklevel=3)
@@ -132,11 +138,12 @@ def winner_trace(info: RunInfo, strict: bool = True) -> Trace:
             sensing=_sensing(info.spec),
         )
         got, want = float(ep["fitness"]), float(w["fitness"])
-        if not abs(got - want) <= FITNESS_TOL:
+        if not abs(got - want) <= max(FITNESS_TOL, POLICY_RTOL * abs(want)):
             _mismatch(
                 f"{info.path}: the deterministic policy now scores {got!r}, the run stored "
                 f"{want!r}; a video would not show the scored episode",
                 strict,
+                info.path,
             )
         return trace
     res = evaluate_nets(
@@ -148,16 +155,18 @@ def winner_trace(info: RunInfo, strict: bool = True) -> Trace:
             f"{info.path}: the re-simulated winner scores {got!r}, the run stored {want!r}; "
             "the code or the run's files changed, so a video would not show the scored episode",
             strict,
+            info.path,
         )
     return res.traces[0]
 
 
-def population_traces(info: RunInfo) -> list[Trace]:
+def population_traces(info: RunInfo, trust: bool = False) -> list[Trace]:
     """Traces of the final generation's population, re-simulated with that generation's movers
     (none for a PPO run, which has one policy). The population is in ``checkpoint.pkl``, a
-    pickle: trusted input, a run of your own (an exported folder has none; then the winner is
-    drawn alone, with a warning)."""
+    pickle, read only if this user's key signed it (or with ``trust``); otherwise, or where
+    there is none (an exported folder), the winner is drawn alone, with a warning."""
     from neatnc_mj.evolve import evaluate_genomes
+    from neatnc_mj.io import UntrustedFile, read_signed_pickle
 
     algo = info.spec["algo"]
     if algo == "ppo":
@@ -171,7 +180,13 @@ def population_traces(info: RunInfo) -> list[Trace]:
         )
         return []
     try:
-        ckpt = pickle.loads(ck.read_bytes())
+        ckpt = read_signed_pickle(ck, trust)
+    except UntrustedFile as e:
+        warnings.warn(f"{e}; only the winner's path is drawn", stacklevel=2)
+        return []
+    except Exception as e:  # noqa: BLE001 (unpickling raises anything at all)
+        raise UserError(f"{ck} is unreadable (truncated or corrupt: {e})") from None
+    try:
         stats = json.loads(st.read_text())
         genomes = list(ckpt["population"].population.values())
         last = stats[-1]
@@ -183,7 +198,7 @@ def population_traces(info: RunInfo) -> list[Trace]:
             phases = generation_phases(
                 int(info.spec["seed"]), len(info.maze.movers), int(last["generation"])
             )
-    except (OSError, ValueError, KeyError, IndexError, AttributeError, pickle.UnpicklingError) as e:
+    except (OSError, ValueError, KeyError, IndexError, AttributeError, TypeError) as e:
         raise UserError(f"{info.path}: cannot read the final population: {e}") from None
     if not genomes:
         return []
@@ -233,6 +248,7 @@ def render_run(
     population: bool = False,
     progress: bool = True,
     strict: bool = True,
+    trust_checkpoint: bool = False,
 ) -> list[Path]:
     """Render a finished run's winner: ``out`` .mp4 (or .png: a map), ``png`` a map; the paths.
 
@@ -277,7 +293,8 @@ def render_run(
         others: list[Trace] = []
     else:
         jobs = [(info.maze, winner_trace(info, strict))]
-        others = population_traces(info) if population or mp_map is not None else []
+        drawn = population or mp_map is not None
+        others = population_traces(info, trust_checkpoint) if drawn else []
     written = []
     for k, (maze, trace) in enumerate(jobs):
         tag = f"-{k}" if len(jobs) > 1 else ""
@@ -310,6 +327,7 @@ def multi_traces(info: RunInfo, strict: bool = True) -> list[Trace]:
             f"{info.path}: the re-simulated winner scores {got!r} (mean of its mazes), the run "
             f"stored {want!r}",
             strict,
+            info.path,
         )
     return traces
 
@@ -382,6 +400,7 @@ def cmd_render(args: argparse.Namespace) -> None:
         antialias=args.antialias,
         population=args.population,
         progress=not args.quiet,
+        trust_checkpoint=args.trust_checkpoint,
     )
     for p in written:
         print(f"wrote {p}")
@@ -398,6 +417,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "is used when no display is set.",
     )
     s.add_argument("run", help="run folder (from neatnc evolve)")
+    add_trust_arg(s)
     s.add_argument("--out", help="output .mp4 (a video) or .png (a map)")
     s.add_argument("--png", help="also write a top-down map of the paths to this .png")
     s.add_argument("--camera", default="top", choices=["top", "follow"], help="default: top")

@@ -11,9 +11,9 @@ checkpointed atomically, so a resumed run ends exactly as an uninterrupted one.
 from __future__ import annotations
 
 import copy
+import json
 import multiprocessing as mp
 import os
-import pickle
 import platform
 import random
 import time
@@ -30,13 +30,22 @@ import numpy as np
 from neatnc_mj import __version__
 from neatnc_mj.border import DEFAULT_CELLS, check_sensing
 from neatnc_mj.episode import EpisodeResult, evaluate
-from neatnc_mj.io import new_run_folder, write_atomic, write_json, write_pickle
+from neatnc_mj.errors import NeatncError
+from neatnc_mj.io import (
+    UntrustedFile,
+    new_run_folder,
+    read_signed_pickle,
+    write_atomic,
+    write_json,
+    write_pickle,
+    write_signed_pickle,
+)
 from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import MOTIONS
 
 
-class EvolveError(ValueError):
+class EvolveError(NeatncError, ValueError):
     """A bad evolution request: unknown algorithm, bad config, an out folder in use."""
 
 
@@ -246,6 +255,30 @@ def versions() -> dict[str, str]:
     }
 
 
+def version_changes(recorded: Any) -> list[str]:
+    """What differs between the versions a run recorded (``run.json``'s ``versions``) and the
+    installed ones, as ``"mujoco 4.0.1 -> 4.1.0"`` (empty if nothing, or nothing recorded)."""
+    if not isinstance(recorded, dict):
+        return []
+    now = versions()
+    return [
+        f"{k} {recorded[k]} -> {now[k]}"
+        for k in ("mujoco", "numpy", "neat-python", "python", "neatnc_mj")
+        if k in recorded and str(recorded[k]) != now[k]
+    ]
+
+
+def version_note(run: str | Path) -> str:
+    """`` (made with mujoco 4.0.1, this is 4.1.0; ...)`` where the run's recorded versions differ
+    from the installed ones (they can round a run otherwise), else ``""``."""
+    try:
+        recorded = json.loads((Path(run) / "run.json").read_text()).get("versions")
+    except (OSError, ValueError, AttributeError):
+        return ""
+    changes = version_changes(recorded)
+    return f" (versions differ from the run's: {', '.join(changes)})" if changes else ""
+
+
 def _run_files(out: Path) -> dict[str, Path]:
     names = ("run.json", "maze.json", "config.ini", "checkpoint.pkl", "stats.json", "result.json")
     names += ("mazes.json",)
@@ -272,9 +305,11 @@ def evolve(
     resume: bool = False,
     on_generation: Callable[[Progress], None] | None = None,
     tensorboard: str | Path | None = None,
+    trust_checkpoint: bool = False,
 ) -> dict[str, Any]:
     """Run (or resume) an evolution in folder ``out`` and return its result record; with
-    ``tensorboard``, per-generation scalars go to event files in that folder."""
+    ``tensorboard``, per-generation scalars go to event files in that folder. A resume reads
+    ``checkpoint.pkl`` only if this user's key signed it, or with ``trust_checkpoint``."""
     out = Path(out)
     files = _run_files(out)
     if workers is not None and workers < 1:
@@ -286,7 +321,7 @@ def evolve(
         spec, maze = _read_run(out)
         if files["result.json"].is_file():
             return _read(files["result.json"], "json")
-        ckpt = _read(files["checkpoint.pkl"], "pickle")
+        ckpt = _read(files["checkpoint.pkl"], "pickle", trust_checkpoint)
         if not isinstance(ckpt, dict) or not {"population", "generation", "world"} <= set(ckpt):
             raise EvolveError(f"{files['checkpoint.pkl']} is not a checkpoint of this program")
     else:
@@ -407,7 +442,7 @@ def generation_phases(seed: int, n_movers: int, generation: int) -> np.ndarray:
 
 def _save_checkpoint(files: dict[str, Path], spec: RunSpec, ckpt: dict[str, Any]) -> None:
     write_json(files["run.json"], {"spec": asdict(spec), "versions": versions()})
-    write_pickle(files["checkpoint.pkl"], ckpt)
+    write_signed_pickle(files["checkpoint.pkl"], ckpt)
     write_json(files["stats.json"], ckpt["history"])
 
 
@@ -583,14 +618,16 @@ def _finish(
     return result
 
 
-def _read(path: Path, kind: str) -> Any:
-    """A run file's content (``json`` or ``pickle``: a checkpoint is trusted input, the user's
-    own), or an ``EvolveError`` that names the file when it is missing, truncated or corrupt."""
-    import json
-
+def _read(path: Path, kind: str, trust: bool = False) -> Any:
+    """A run file's content (``json``, or ``pickle``: a checkpoint signed by this user's key, or
+    any with ``trust``), or an ``EvolveError`` that names the file when it is missing, unsigned,
+    truncated or corrupt."""
     try:
-        data = path.read_bytes()
-        return json.loads(data) if kind == "json" else pickle.loads(data)
+        if kind == "json":
+            return json.loads(path.read_bytes())
+        return read_signed_pickle(path, trust)
+    except UntrustedFile as e:
+        raise EvolveError(str(e)) from None
     except FileNotFoundError:
         raise EvolveError(f"{path} is missing: the run folder is incomplete") from None
     except Exception as e:  # noqa: BLE001 (unpickling raises anything at all)
@@ -661,14 +698,26 @@ def replay(run: str | Path) -> dict[str, Any]:
     w = load_winner(out)
     if "mazes" not in w:
         res = evaluate_nets(maze, spec.algo, [w["net"]], w["phases"], options=spec.options)
-        return {"generation": w["generation"], **res.summary(0)}
+        return _checked(out, w, {"generation": w["generation"], **res.summary(0)})
     per_maze = []
     for m, ph in zip(w["mazes"], w["phases"], strict=True):
         net = load_winner(out)["net"]  # a fresh network for each episode
         per_maze.append(evaluate_nets(m, spec.algo, [net], ph, options=spec.options))
-    return {
+    r = {
         "generation": w["generation"],
         **mean_result(per_maze).summary(0),
         "mazes": [m.name for m in w["mazes"]],
         "per_maze": [r.summary(0) for r in per_maze],
     }
+    return _checked(out, w, r)
+
+
+REPLAY_TOL = 1e-6
+"""How far a replayed fitness may be from the stored one and still reproduce it (paper units)."""
+
+
+def _checked(out: Path, w: dict[str, Any], r: dict[str, Any]) -> dict[str, Any]:
+    """``r`` with the stored fitness and whether the replay reproduces it, and the version note."""
+    stored = w["fitness"]
+    ok = bool(abs(r["fitness"] - stored) <= REPLAY_TOL)
+    return {**r, "stored_fitness": stored, "reproduces": ok, "version_note": version_note(out)}

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from neatnc_mj.border import DEFAULT_CELLS
+from neatnc_mj.errors import NeatncError
 from neatnc_mj.io import write_atomic, write_json
 from neatnc_mj.maze import resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
@@ -52,7 +53,7 @@ CSV_FIELDS = (
 )
 
 
-class ExperimentError(ValueError):
+class ExperimentError(NeatncError, ValueError):
     """A bad sweep request: unknown algorithm or maze, bad budget, a folder in use."""
 
 
@@ -96,6 +97,8 @@ class Job:
     budget: Budget = field(default_factory=Budget)
     tensorboard: str | None = None
     """A folder for TensorBoard event files: the run logs to its subfolder ``KEY``."""
+    trust_checkpoint: bool = False
+    """Resume from checkpoints this user's key did not sign (``--trust-checkpoint``)."""
 
     @property
     def key(self) -> str:
@@ -117,6 +120,7 @@ def plan(
     budget: Budget = Budget(),
     first_seed: int = 0,
     tensorboard: str | None = None,
+    trust_checkpoint: bool = False,
 ) -> list[Job]:
     """The grid, seed-major (every algorithm and maze of seed 0, then of seed 1, ...), so that a
     sweep stopped early still holds balanced results. Checks everything before anything runs."""
@@ -152,7 +156,8 @@ def plan(
         raise ExperimentError("--algos and --mazes must not repeat an entry")
     seeds = range(first_seed, first_seed + runs)
     tb = str(tensorboard) if tensorboard is not None else None
-    return [Job(a, m, s, budget, tb) for s in seeds for m in mazes for a in algos]
+    trust = trust_checkpoint
+    return [Job(a, m, s, budget, tb, trust) for s in seeds for m in mazes for a in algos]
 
 
 # ---------------------------------------------------------------- one job
@@ -167,7 +172,8 @@ def run_job(job: Job, root: str) -> dict[str, Any]:
 
         if (folder / "run.json").is_file():
             _check_stored(folder, job)
-            result = train_ppo(None, folder, resume=True, tensorboard=tb)
+            trust = job.trust_checkpoint
+            result = train_ppo(None, folder, resume=True, tensorboard=tb, trust_checkpoint=trust)
         else:
             shutil.rmtree(folder, ignore_errors=True)  # a start killed before run.json
             b = job.budget
@@ -178,7 +184,10 @@ def run_job(job: Job, root: str) -> dict[str, Any]:
 
         if (folder / "checkpoint.pkl").is_file():
             _check_stored(folder, job)
-            result = evolve(None, folder, workers=1, resume=True, tensorboard=tb)
+            trust = job.trust_checkpoint
+            result = evolve(
+                None, folder, workers=1, resume=True, tensorboard=tb, trust_checkpoint=trust
+            )
         else:
             shutil.rmtree(folder, ignore_errors=True)  # a start killed before its checkpoint
             b = job.budget

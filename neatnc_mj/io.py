@@ -1,15 +1,21 @@
-"""Atomic file writes: a reader sees the old file or the new one, never half of one."""
+"""Atomic file writes (a reader sees the old file or the new one, never half of one) and signed
+pickles (a resume file is read only if this user's key signed it)."""
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
+import hmac
 import json
 import os
 import pickle
+import secrets
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
+
+from neatnc_mj.errors import NeatncError
 
 
 def _default_mode() -> int:
@@ -91,3 +97,84 @@ def new_run_folder(out: Path) -> str | None:
         )
     out.mkdir(parents=True, exist_ok=True)
     return None
+
+
+SIGNED = b"neatnc-mj signed pickle 1\n"
+"""The first line of a signed pickle; the HMAC-SHA256 of the pickle (hex) is the second."""
+
+
+class UntrustedFile(NeatncError):
+    """A pickle that this user's key did not sign: reading it could run someone else's code."""
+
+
+def key_path() -> Path:
+    """This user's signing key: ``$NEATNC_CONFIG_DIR`` or ``$XDG_CONFIG_HOME/neatnc-mj`` (default
+    ``~/.config/neatnc-mj``), file ``signing.key``, readable by the user only (as Jupyter's
+    notebook secret)."""
+    env = os.environ.get("NEATNC_CONFIG_DIR")
+    if env:
+        return Path(env) / "signing.key"
+    base = os.environ.get("XDG_CONFIG_HOME") or Path.home() / ".config"
+    return Path(base) / "neatnc-mj" / "signing.key"
+
+
+def _key() -> bytes:
+    """The user's key, made on first use (32 random bytes, mode 0600)."""
+    path = key_path()
+    try:
+        key = path.read_bytes()
+        if len(key) >= 32:
+            return key
+    except FileNotFoundError:
+        pass
+    path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".signing.key.")
+    try:
+        os.write(fd, secrets.token_bytes(32))
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    try:
+        os.link(tmp, path)  # never over a key another process made meanwhile
+    except FileExistsError:
+        pass
+    finally:
+        os.unlink(tmp)
+    return path.read_bytes()
+
+
+def _mac(data: bytes) -> bytes:
+    return hmac.new(_key(), data, hashlib.sha256).hexdigest().encode()
+
+
+def write_signed_pickle(path: str | Path, obj: Any) -> None:
+    """Pickle ``obj`` to ``path`` atomically, signed with this user's key."""
+    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    write_atomic(path, SIGNED + _mac(data) + b"\n" + data)
+
+
+def read_signed_pickle(path: str | Path, trust: bool = False, flag: str = "--trust-checkpoint"):
+    """The object a signed pickle holds; ``UntrustedFile`` (nothing unpickled) if this user's key
+    did not sign it, unless ``trust`` (the user vouches for the file: ``flag`` on the command
+    line). ``OSError`` if it cannot be read; anything unpickling raises if it is corrupt."""
+    p = Path(path)
+    raw = p.read_bytes()
+    head, mac, data = (
+        raw[: len(SIGNED)],
+        raw[len(SIGNED) : len(SIGNED) + 64],
+        raw[len(SIGNED) + 65 :],
+    )
+    signed = head == SIGNED and raw[len(SIGNED) + 64 : len(SIGNED) + 65] == b"\n"
+    if signed and hmac.compare_digest(mac, _mac(data)):
+        return pickle.loads(data)
+    if not trust:
+        why = (
+            "does not match its signature (changed, truncated, or signed by another key)"
+            if signed
+            else "is not signed"
+        )
+        raise UntrustedFile(
+            f"{p} {why}: reading it could run code ({key_path()} signs your own runs); "
+            f"if you trust where it came from, pass {flag}"
+        )
+    return pickle.loads(data if signed else raw)

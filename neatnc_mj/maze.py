@@ -19,6 +19,8 @@ from typing import Any
 import numpy as np
 import tomli_w
 
+from neatnc_mj.errors import NeatncError
+
 try:
     import tomllib
 except ImportError:  # Python 3.10
@@ -32,7 +34,7 @@ MAX_SIZE = 1000.0
 PAPER_HEIGHT_PX = 600.0
 
 
-class MazeError(ValueError):
+class MazeError(NeatncError, ValueError):
     """A maze that cannot be used: bad file, bad field or impossible geometry."""
 
 

@@ -14,8 +14,10 @@ from typing import Any
 
 import neat
 
+from neatnc_mj.errors import NeatncError
 
-class NetJSONError(ValueError):
+
+class NetJSONError(NeatncError, ValueError):
     """A ``winner.json`` that is not a network this program can run."""
 
 

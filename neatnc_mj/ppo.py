@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import io
 import json
-import pickle
 import random
 import time
 from collections.abc import Callable
@@ -25,7 +24,15 @@ import numpy as np
 
 from neatnc_mj.border import DEFAULT_CELLS, check_sensing
 from neatnc_mj.episode import Trace
-from neatnc_mj.io import atomic_path, new_run_folder, write_json, write_pickle
+from neatnc_mj.errors import NeatncError
+from neatnc_mj.io import (
+    UntrustedFile,
+    atomic_path,
+    new_run_folder,
+    read_signed_pickle,
+    write_json,
+    write_signed_pickle,
+)
 from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
 
@@ -43,7 +50,7 @@ TRAIN_THREADS = 1
 """torch threads for PPO's update phase (acting always uses one)."""
 
 
-class PPOError(ValueError):
+class PPOError(NeatncError, ValueError):
     """A bad PPO request: bad budget, missing extra, an out folder in use."""
 
 
@@ -176,13 +183,16 @@ def _save_checkpoint(model: Any, meta: dict[str, Any], path: Path) -> None:
     buf = io.BytesIO()
     model.save(buf)
     state = {"model": buf.getvalue(), "env": model.get_env(), "rng": _rng_state(), "meta": meta}
-    write_pickle(path, state)
+    write_signed_pickle(path, state)
 
 
-def _read_checkpoint(path: Path) -> dict[str, Any]:
-    """A PPO checkpoint (trusted input: the user's own run), or a one-line ``PPOError``."""
+def _read_checkpoint(path: Path, trust: bool = False) -> dict[str, Any]:
+    """A PPO checkpoint signed by this user's key (or any, with ``trust``), or a one-line
+    ``PPOError``."""
     try:
-        state = pickle.loads(path.read_bytes())
+        state = read_signed_pickle(path, trust)
+    except UntrustedFile as e:
+        raise PPOError(str(e)) from None
     except Exception as e:  # noqa: BLE001 (unpickling raises anything at all)
         why = " ".join(str(e).split()) or type(e).__name__
         raise PPOError(f"{path} is unreadable (truncated or corrupt: {why})") from None
@@ -198,6 +208,7 @@ def train_ppo(
     resume: bool = False,
     on_progress: Callable[[int, int], None] | None = None,
     tensorboard: str | Path | None = None,
+    trust_checkpoint: bool = False,
 ) -> dict[str, Any]:
     """Train (or resume) PPO in folder ``out`` and return its result record; with
     ``tensorboard``, SB3's logger writes its scalars there (subfolder ``ppo_0``)."""
@@ -210,10 +221,17 @@ def train_ppo(
     if resume:
         if not (out / "run.json").is_file():
             raise PPOError(f"{out} holds no PPO run to resume (no run.json)")
-        stored = json.loads((out / "run.json").read_text())
-        if stored.get("algo") != "ppo":
-            raise PPOError(f"{out} holds a {stored.get('algo', 'non-PPO')} run, not a PPO run")
-        spec = PPOSpec(**{"cells": "rays", **stored["spec"]})
+        try:
+            stored = json.loads((out / "run.json").read_text())
+            if not isinstance(stored, dict) or stored.get("algo") != "ppo":
+                algo = stored.get("algo", "non-PPO") if isinstance(stored, dict) else "non-PPO"
+                raise PPOError(f"{out} holds a {algo} run, not a PPO run")
+            spec = PPOSpec(**{"cells": "rays", **stored["spec"]})
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            if isinstance(e, PPOError):
+                raise
+            why = " ".join(str(e).split())
+            raise PPOError(f"{out / 'run.json'} does not describe a PPO run ({why})") from None
         if (out / "result.json").is_file():
             return json.loads((out / "result.json").read_text())
         maze = maze_from_dict(json.loads((out / "maze.json").read_text()), str(out / "maze.json"))
@@ -283,7 +301,7 @@ def train_ppo(
     ckpt, meta_path = out / "checkpoint.pkl", out / "checkpoint.json"
     old_ckpt = out / "checkpoint.zip"  # runs from before the exact resume
     if ckpt.is_file():
-        state = _read_checkpoint(ckpt)
+        state = _read_checkpoint(ckpt, trust_checkpoint)
         env.close()
         env = state["env"]  # the envs as they were, mid-episode
         model = sb3.PPO.load(
@@ -292,6 +310,11 @@ def train_ppo(
         _set_rng(state["rng"])  # after load, which seeds them again from the run's seed
         meta = state["meta"]
     elif old_ckpt.is_file():
+        if not trust_checkpoint:  # SB3 unpickles parts of it
+            raise PPOError(
+                f"{old_ckpt} (a checkpoint of an older version) is not signed: reading it could "
+                "run code; if you trust where it came from, pass --trust-checkpoint"
+            )
         model = sb3.PPO.load(old_ckpt, env=env, device="cpu", tensorboard_log=tb)
         meta = json.loads(meta_path.read_text())
     else:
@@ -402,13 +425,93 @@ def _train_set(out: Path) -> list[Maze]:
     return [maze_from_dict(d, f"{out / 'mazes.json'}[{i}]") for i, d in enumerate(data)]
 
 
+def _data_objects(path: Path, observation: str) -> dict[str, Any]:
+    """What to put in place of every cloudpickled entry of a ``model.zip``'s ``data``, so that
+    SB3 unpickles none of them: the objects this program's PPO holds, rebuilt here (the spaces
+    from the run's observation, the policy and buffer classes, constant schedules). An entry
+    this program does not write is refused: the file was not made by ``train-ppo``."""
+    import collections
+    import zipfile
+
+    from stable_baselines3.common.buffers import RolloutBuffer
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule
+
+    from neatnc_mj.envs.batch import ACTION_SPACE, observation_space
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            data = json.loads(z.read("data"))
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile, RuntimeError) as e:
+        raise PPOError(f"{path} is not a model of this program ({e})") from None
+    if not isinstance(data, dict):
+        raise PPOError(f"{path} is not a model of this program (its data is not an object)")
+    known = {
+        "policy_class": ActorCriticPolicy,
+        "rollout_buffer_class": RolloutBuffer,
+        "observation_space": observation_space(observation),
+        "action_space": ACTION_SPACE,
+        "lr_schedule": FloatSchedule(ConstantSchedule(float(PAPER["learning_rate"]))),
+        "clip_range": FloatSchedule(ConstantSchedule(0.2)),  # SB3's default, which runs keep
+        "_last_obs": None,
+        "_last_episode_starts": None,
+        "_last_original_obs": None,
+        "ep_info_buffer": collections.deque(maxlen=100),
+        "ep_success_buffer": collections.deque(maxlen=100),
+    }
+    pickled = [k for k, v in data.items() if isinstance(v, dict) and ":serialized:" in v]
+    unknown = sorted(set(pickled) - set(known))
+    if unknown:
+        raise PPOError(
+            f"{path} holds pickled entries this program does not write ({', '.join(unknown)}): "
+            "refused, since reading them could run code"
+        )
+    return {k: v for k, v in known.items() if k in data}
+
+
+def strip_pickles(model_zip: bytes) -> bytes:
+    """A ``model.zip`` without the cloudpickled bytes of its ``data`` (their ``:type:`` kept):
+    what ``load_model`` reads of it is then all there is (``export_results.py`` shares this)."""
+    import zipfile
+
+    src = zipfile.ZipFile(io.BytesIO(model_zip))
+    data = json.loads(src.read("data"))
+    for v in data.values():
+        if isinstance(v, dict):
+            v.pop(":serialized:", None)
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as dst:
+        for name in src.namelist():
+            body = json.dumps(data, indent=4).encode() if name == "data" else src.read(name)
+            dst.writestr(name, body)
+    return buf.getvalue()
+
+
 def load_model(run: str | Path) -> Any:
-    """The trained model of a finished PPO run folder."""
+    """The trained model of a finished PPO run folder, read without unpickling anything: the
+    cloudpickled entries of ``model.zip`` are replaced by this program's own objects
+    (``_data_objects``) and its weights are read by torch's weights-only loader (SB3's)."""
     sb3 = _sb3()
     path = Path(run) / "model.zip"
     if not path.is_file():
         raise PPOError(f"{run} is not a finished PPO run (no model.zip)")
-    return sb3.PPO.load(path, device="cpu")
+    try:
+        spec = json.loads((Path(run) / "run.json").read_text())["spec"]
+        observation = str(spec.get("observation", "radar"))
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as e:
+        raise PPOError(f"{run}/run.json cannot be read: {e}") from None
+    if observation not in ("radar", "cells"):
+        raise PPOError(f"{run}/run.json: unknown observation {observation!r}")
+    custom = _data_objects(path, observation)
+    try:
+        model = sb3.PPO.load(path, device="cpu", custom_objects=custom)
+    except Exception as e:  # noqa: BLE001 (a hostile or damaged zip raises anything at all)
+        why = " ".join(str(e).split())[:200] or type(e).__name__
+        raise PPOError(f"{path} cannot be loaded as this program's model: {why}") from None
+    want = tuple(custom["observation_space"].shape)
+    if tuple(model.policy.observation_space.shape) != want:
+        raise PPOError(f"{path}: its policy does not take {observation} observations")
+    return model
 
 
 def predict_actions(model: Any, observations: np.ndarray) -> np.ndarray:

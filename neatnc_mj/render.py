@@ -27,6 +27,7 @@ import numpy as np
 from PIL import Image
 
 from neatnc_mj.episode import Trace
+from neatnc_mj.errors import NeatncError
 from neatnc_mj.io import atomic_path, write_atomic
 from neatnc_mj.maze import Maze
 from neatnc_mj.panel import (
@@ -55,7 +56,7 @@ SIMPLIFY_TOL = 0.004
 """A trail keeps the path within this distance (m) with as few segments as possible."""
 
 
-class RenderError(RuntimeError):
+class RenderError(NeatncError, RuntimeError):
     """No frame can be drawn: no OpenGL backend works, or a bad frame size or output."""
 
 

@@ -19,6 +19,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from neatnc_mj import stats as st
+from neatnc_mj.errors import NeatncError
 from neatnc_mj.io import write_atomic
 from neatnc_mj.plots import convergence_plot
 
@@ -60,7 +61,7 @@ PAPER_P: dict[str, tuple[float, float, float]] = {
 }
 
 
-class ReportError(ValueError):
+class ReportError(NeatncError, ValueError):
     """The results folder cannot be reported on: printed as one line."""
 
 
@@ -95,17 +96,68 @@ def _read_json(path: Path) -> Any | None:
 
 
 def load_rows(root: str | Path) -> list[dict[str, Any]]:
-    """The finished jobs' rows of ``root/rows/*.json`` (each with ``key``, ``algo``, ``maze``)."""
+    """The finished jobs' rows of ``root/rows/*.json`` (each with ``key``, ``algo``, ``maze``).
+    A row whose names could make a path outside ``root`` or whose fields have the wrong types is
+    skipped with a warning that says why (``row_problem``)."""
     rows = []
     for path in sorted(Path(root, "rows").glob("*.json")):
         row = _read_json(path)
-        if not isinstance(row, dict) or not {"algo", "maze"} <= row.keys():
-            if row is not None:
-                warnings.warn(f"{path}: skipped, not a row (no algo/maze)", stacklevel=2)
+        if row is None:
+            continue
+        why = row_problem(Path(root), path, row)
+        if why:
+            warnings.warn(f"{path}: skipped, {why}", stacklevel=2)
             continue
         row.setdefault("key", path.stem)
         rows.append(row)
     return rows
+
+
+_NUMBERS = ("fitness", "path_length", "wall_time_s", "final_best_fitness")
+_FLAGS = ("success", "final_best_success")
+
+
+def is_name(text: object) -> bool:
+    """Whether ``text`` is a plain name that is safe in a file name: a non-empty string of at
+    most 200 printable characters, no path separator, not starting with a dot."""
+    return (
+        isinstance(text, str)
+        and 0 < len(text) <= 200
+        and text.isprintable()
+        and not text.startswith(".")
+        and "/" not in text
+        and "\\" not in text
+    )
+
+
+def row_problem(root: Path, path: Path, row: Any) -> str | None:
+    """Why ``row`` (read from ``path`` in results folder ``root``) is not a row, or None."""
+    if not isinstance(row, dict) or not {"algo", "maze"} <= row.keys():
+        return "not a row (no algo/maze)"
+    for k in ("algo", "maze"):
+        if not is_name(row[k]):
+            return f"its {k} {row[k]!r} is not a plain name"
+    key = row.get("key", path.stem)
+    if key != path.stem:
+        return f"its key {key!r} is not its file's name {path.stem!r}"
+    for k in _NUMBERS:
+        v = row.get(k)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
+            return f"its {k} {v!r} is not a number"
+    for k in _FLAGS:
+        if k in row and not isinstance(row[k], bool):
+            return f"its {k} {row[k]!r} is not true or false"
+    if "seed" in row and (isinstance(row["seed"], bool) or not isinstance(row["seed"], int)):
+        return f"its seed {row['seed']!r} is not a whole number"
+    run = row.get("run")
+    if run is not None:
+        if not isinstance(run, str) or not run:
+            return f"its run {run!r} is not a folder name"
+        here = root.resolve()
+        there = (root / run).resolve()
+        if Path(run).is_absolute() or not there.is_relative_to(here) or there == here:
+            return f"its run {run!r} is not a folder inside {root}"
+    return None
 
 
 def _run_dir(root: Path, row: Mapping[str, Any]) -> Path:

@@ -15,19 +15,30 @@ algorithm and maze (the ones ``neatnc report --videos`` renders).
 from __future__ import annotations
 
 import argparse
-import json
-import shutil
 import sys
+import warnings
+import zipfile
 from pathlib import Path
 
 DROP = {"checkpoint.pkl", "checkpoint.zip", "winner.pkl", ".lock"}
 """Resume state and pickles: a shared folder's winners are read from ``winner.json``."""
 
 
+def _copy(src: Path, dst: Path, data: bytes | None = None) -> int:
+    """Copy ``src`` (or write ``data``) to ``dst`` atomically: a kill leaves the old file or the
+    new one, never a truncated one. The bytes written."""
+    from neatnc_mj.io import write_atomic
+
+    body = src.read_bytes() if data is None else data
+    write_atomic(dst, body)
+    return len(body)
+
+
 def export(src: Path, dst: Path, models: str = "all") -> tuple[int, int]:
     """Copy ``src`` into ``dst`` (PPO models: ``all`` or the ``best`` runs'); return (rows,
-    bytes) copied."""
-    from neatnc_mj.report import best_runs
+    bytes) copied. Rows that ``neatnc report`` skips (bad names or types) are skipped here too,
+    with the same warning; PPO models lose their pickled bytes (``ppo.strip_pickles``)."""
+    from neatnc_mj.report import best_runs, load_rows
 
     if not (src / "rows").is_dir():
         raise SystemExit(f"export_results: {src} has no rows/: give a `neatnc experiment` folder")
@@ -35,24 +46,37 @@ def export(src: Path, dst: Path, models: str = "all") -> tuple[int, int]:
     n_bytes = 0
     for name in ("experiment.json", "results.csv"):
         if (src / name).is_file():
-            shutil.copy2(src / name, dst / name)
-            n_bytes += (src / name).stat().st_size
-    rows = sorted((src / "rows").glob("*.json"))
-    best = {r["key"] for r in best_runs([json.loads(p.read_text()) for p in rows])}
+            n_bytes += _copy(src / name, dst / name)
+    rows = load_rows(src)
+    best = {r["key"] for r in best_runs(rows)}
     (dst / "rows").mkdir(exist_ok=True)
     for row in rows:
-        shutil.copy2(row, dst / "rows" / row.name)
-        run = src / "runs" / row.stem
-        if not run.is_dir():
+        key = row["key"]
+        n_bytes += _copy(src / "rows" / f"{key}.json", dst / "rows" / f"{key}.json")
+        run = src / "runs" / key
+        if not run.is_dir() or run.is_symlink():
             continue
-        (dst / "runs" / row.stem).mkdir(parents=True, exist_ok=True)
+        (dst / "runs" / key).mkdir(parents=True, exist_ok=True)
         for f in run.iterdir():
-            if f.name == "model.zip" and models == "best" and row.stem not in best:
-                (dst / "runs" / row.stem / f.name).unlink(missing_ok=True)
+            target = dst / "runs" / key / f.name
+            if f.name == "model.zip" and models == "best" and key not in best:
+                target.unlink(missing_ok=True)
                 continue
-            if f.is_file() and f.name not in DROP:
-                shutil.copy2(f, dst / "runs" / row.stem / f.name)
-                n_bytes += f.stat().st_size
+            if f.is_symlink() or not f.is_file() or f.name in DROP:
+                continue
+            if f.name == "model.zip":
+                from neatnc_mj.ppo import strip_pickles
+
+                try:
+                    data = strip_pickles(f.read_bytes())
+                except (ValueError, KeyError, zipfile.BadZipFile) as e:
+                    warnings.warn(
+                        f"{f}: not exported, not a model of this program ({e})", stacklevel=1
+                    )
+                    continue
+                n_bytes += _copy(f, target, data)
+            else:
+                n_bytes += _copy(f, target)
     return len(rows), n_bytes
 
 

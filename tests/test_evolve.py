@@ -6,6 +6,7 @@ import json
 import pickle
 from pathlib import Path
 
+import mujoco
 import pytest
 
 from neatnc_mj.cli import main
@@ -155,7 +156,19 @@ def test_cli_evolve_and_replay(tmp_path: Path, capsys: pytest.CaptureFixture[str
     text = capsys.readouterr().out
     assert "best      fitness" in text and str(out) in text
     assert main(["replay", str(out)]) == 0
-    assert "winner of generation 0" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "winner of generation 0" in text and "reproduces the stored fitness" in text
+    # a tampered winner.json, and a run recorded with another MuJoCo: replay says both
+    w = json.loads((out / "winner.json").read_text())
+    w["metadata"]["fitness"] += 1.0
+    (out / "winner.json").write_text(json.dumps(w))
+    run = json.loads((out / "run.json").read_text())
+    run["versions"]["mujoco"] = "0.9.9"
+    (out / "run.json").write_text(json.dumps(run))
+    assert main(["replay", str(out)]) == 0
+    last = capsys.readouterr().out.splitlines()[-1]
+    assert last.startswith("does not reproduce the stored fitness")
+    assert f"mujoco 0.9.9 -> {mujoco.__version__}" in last
 
 
 def test_recorded_phases_are_the_seeded_ones(tmp_path: Path) -> None:
@@ -218,8 +231,8 @@ def test_reset_on_extinction_means_what_neat_python_says(tmp_path):
 @pytest.mark.parametrize(
     ("name", "content", "message"),
     [
-        ("checkpoint.pkl", b"\x80\x04garbage", "checkpoint.pkl is unreadable"),
-        ("checkpoint.pkl", None, "checkpoint.pkl is unreadable"),  # truncated to half
+        ("checkpoint.pkl", b"\x80\x04garbage", "checkpoint.pkl is not signed"),
+        ("checkpoint.pkl", None, "checkpoint.pkl does not match its signature"),  # truncated
         ("run.json", b'{"spec": {"maze": "smaze", ', "run.json is unreadable"),
         ("run.json", b'{"nothing": 1}', "run.json does not describe a run"),
         ("maze.json", b"", "maze.json is unreadable"),

@@ -5,9 +5,12 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "export_results.py"
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "scripts" / "export_results.py"
+PPO_RUN = ROOT / "docs" / "experiment" / "results" / "runs" / "ppo-smaze-s10"
 
 
 def _row(root: Path, key: str, algo: str, fitness: float) -> None:
@@ -22,8 +25,9 @@ def test_export_drops_checkpoints_and_keeps_the_best_model(tmp_path: Path) -> No
         _row(src, key, algo, fit)
         run = src / "runs" / key
         run.mkdir(parents=True)
-        for name in ("checkpoint.zip", "checkpoint.json", "model.zip", "result.json"):
+        for name in ("checkpoint.zip", "checkpoint.json", "result.json"):
             (run / name).write_text(name)
+        (run / "model.zip").write_bytes((PPO_RUN / "model.zip").read_bytes())
     _row(src, "neat-smaze-s0", "neat", 5.0)
     (src / "runs/neat-smaze-s0").mkdir()
     for name in ("checkpoint.pkl", "stats.json", "winner.pkl", "winner.json"):
@@ -52,6 +56,39 @@ def test_export_drops_checkpoints_and_keeps_the_best_model(tmp_path: Path) -> No
         "runs/ppo-smaze-s1/model.zip",
         "runs/ppo-smaze-s1/result.json",
     ]
+    with zipfile.ZipFile(dst / "runs/ppo-smaze-s1/model.zip") as z:
+        assert b":serialized:" not in z.read("data")  # no pickled bytes are shared
+
+
+def test_the_exported_model_loads_and_acts_as_the_original(tmp_path: Path) -> None:
+    import numpy as np
+    import pytest
+
+    pytest.importorskip("stable_baselines3")
+    from neatnc_mj.ppo import load_model, predict_actions, strip_pickles
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "run.json").write_bytes((PPO_RUN / "run.json").read_bytes())
+    (run / "model.zip").write_bytes(strip_pickles((PPO_RUN / "model.zip").read_bytes()))
+    obs = np.random.default_rng(0).uniform(0, 1, (50, 8)).astype(np.float32)
+    a, b = (predict_actions(load_model(r), obs) for r in (PPO_RUN, run))
+    assert a.tobytes() == b.tobytes() and np.ptp(a) > 0
+
+
+def test_export_skips_the_rows_report_skips(tmp_path: Path) -> None:
+    src, dst = tmp_path / "src", tmp_path / "dst"
+    _row(src, "neat-smaze-s0", "neat", 5.0)
+    (src / "rows" / "bad.json").write_text(
+        json.dumps({"key": "../../../X", "algo": "neat", "maze": "smaze"})
+    )
+    (src / "rows" / "worse.json").write_text(json.dumps({"algo": "neat", "maze": "a/../../X"}))
+    done = subprocess.run(
+        [sys.executable, str(SCRIPT), str(src), str(dst)], capture_output=True, text=True
+    )
+    assert done.returncode == 0
+    assert "bad.json: skipped" in done.stderr and "worse.json: skipped" in done.stderr
+    assert sorted(p.name for p in (dst / "rows").iterdir()) == ["neat-smaze-s0.json"]
 
 
 def test_export_refuses_a_folder_without_rows(tmp_path: Path) -> None:

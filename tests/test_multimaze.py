@@ -4,7 +4,6 @@ replay, render and evaluate of such a run; bad requests get one line."""
 from __future__ import annotations
 
 import json
-import pickle
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +11,7 @@ import pytest
 
 from neatnc_mj.cli import main
 from neatnc_mj.evolve import EvolveError, RunSpec, evaluate_genomes, evolve, replay, train_set
+from neatnc_mj.io import read_signed_pickle
 
 MULTI = RunSpec(
     "random:5@40", "neat-nc", 1, 6, 2, train_mazes="random:5@40:movers=1", mazes_per_generation=2
@@ -23,7 +23,7 @@ def test_fitness_is_the_mean_of_single_maze_episodes(tmp_path: Path) -> None:
     stats = json.loads((tmp_path / "run" / "stats.json").read_text())
     assert len(stats[0]["mazes"]) == 2 and len(set(stats[0]["mazes"])) == 2
     by_name = {m.name: m for m in train_set(tmp_path / "run")}
-    ckpt = pickle.loads((tmp_path / "run" / "checkpoint.pkl").read_bytes())
+    ckpt = read_signed_pickle(tmp_path / "run" / "checkpoint.pkl")
     genomes = list(ckpt["population"].population.values())  # the one generation, scored
     single = [
         evaluate_genomes(

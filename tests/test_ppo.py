@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from neatnc_mj.cli import main
+from neatnc_mj.io import read_signed_pickle
 from neatnc_mj.ppo import PAPER, PPOError, PPOSpec, load_model, predict_actions, train_ppo
 
 
@@ -76,7 +77,6 @@ def test_killed_training_resumes_exactly(tmp_path: Path, envs: int, train: str |
     parameters, episodes and result as one never stopped: the envs, SB3's last observations and
     the RNGs are all restored."""
     import os
-    import pickle
     import signal
     import subprocess
     import sys
@@ -103,7 +103,7 @@ def test_killed_training_resumes_exactly(tmp_path: Path, envs: int, train: str |
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     assert not (run / "result.json").exists()
-    state = pickle.loads((run / "checkpoint.pkl").read_bytes())
+    state = read_signed_pickle(run / "checkpoint.pkl")
     assert 256 <= state["meta"]["timesteps"] < 1536
     vec = state["env"]
     sims = [e.unwrapped.sim for e in vec.envs] if hasattr(vec, "envs") else [vec.sim]
@@ -136,14 +136,14 @@ def test_a_corrupt_ppo_checkpoint_is_one_line(
     ck.write_bytes(ck.read_bytes()[:100])
     assert main(["train-ppo", "--resume", str(tmp_path / "run")]) != 0
     err = capsys.readouterr().err
-    assert "checkpoint.pkl is unreadable" in err and len(err.strip().splitlines()) == 1
+    assert "checkpoint.pkl does not match its signature" in err
+    assert len(err.strip().splitlines()) == 1
 
 
 def test_the_checkpoint_holds_the_rollouts_update(tmp_path: Path) -> None:
     """The checkpoint after the first rollout is taken after its update: it equals the policy
     of a run that stops after exactly that one rollout and update (same seed)."""
     import io
-    import pickle
 
     from stable_baselines3 import PPO
 
@@ -156,7 +156,7 @@ def test_the_checkpoint_holds_the_rollouts_update(tmp_path: Path) -> None:
             PPOSpec("smaze", steps=768, seed=1, n_steps=256), tmp_path / "a", on_progress=stop
         )
     train_ppo(PPOSpec("smaze", steps=256, seed=1, n_steps=256), tmp_path / "b")
-    state = pickle.loads((tmp_path / "a" / "checkpoint.pkl").read_bytes())
+    state = read_signed_pickle(tmp_path / "a" / "checkpoint.pkl")
     a = PPO.load(io.BytesIO(state["model"]), device="cpu").policy.state_dict()
     b = PPO.load(tmp_path / "b" / "model.zip", device="cpu").policy.state_dict()
     assert a.keys() == b.keys() and all(bool((a[k] == b[k]).all()) for k in a)

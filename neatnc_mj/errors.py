@@ -1,0 +1,8 @@
+"""The base of every error the command line reports as one line (exit status 2)."""
+
+from __future__ import annotations
+
+
+class NeatncError(Exception):
+    """A bad request or a bad file: unknown names, impossible options, malformed or untrusted
+    files. Its message names the problem and how to fix it."""
