@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 import errno
+import signal
 import sys
+import threading
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -43,6 +46,34 @@ def add_tensorboard_arg(s: argparse.ArgumentParser, what: str) -> None:
         metavar="DIR",
         help=f"write TensorBoard event files ({what}) to DIR (needs the ppo extra)",
     )
+
+
+def check_out_file(path: str | Path, suffixes: tuple[str, ...], flag: str) -> Path:
+    """``path`` if a file can be written there, else a one-line ``UserError`` that says why:
+    the wrong suffix, a folder, a symbolic link, under a regular file, or a name too long for
+    the file system (the atomic write's temporary name included). Missing folders are fine:
+    writes create them."""
+    p = Path(path)
+    if p.suffix.lower() not in suffixes:
+        raise UserError(f"{flag} {p}: give a path ending in {' or '.join(suffixes)}")
+    parts = [part for part in p.parts if part != "/"]
+    if any(len(part.encode()) + TMP_EXTRA > 255 for part in parts) or len(str(p)) > 4000:
+        raise UserError(f"{flag} {str(p)[:60]}...: a name too long for the file system")
+    if p.is_symlink():
+        raise UserError(f"{flag} {p}: is a symbolic link; give the path of a file itself")
+    if p.is_dir():
+        raise UserError(f"{flag} {p}: is a folder; give a file path ending in {suffixes[0]}")
+    for up in p.parents:
+        if up.exists() or up.is_symlink():
+            if not up.is_dir():
+                raise UserError(f"{flag} {p}: {up} is a file, not a folder")
+            break
+    return p
+
+
+TMP_EXTRA = 24
+"""What an atomic write adds to a name for its temporary file (``.NAME.XXXXXXXX.tmp.mp4``);
+names are held to 255 bytes, the limit of Linux's file systems."""
 
 
 def add_trust_arg(s: argparse.ArgumentParser) -> None:
@@ -107,10 +138,8 @@ def _cmd_world(args: argparse.Namespace) -> None:
     from neatnc_mj.maze import resolve_maze
     from neatnc_mj.world import world_xml
 
+    out = check_out_file(args.out, (".xml",), "--out")
     maze = resolve_maze(args.maze)
-    out = Path(args.out)
-    if out.suffix != ".xml":
-        raise UserError(f"--out {out}: the world is MJCF, give a path ending in .xml")
     write_atomic(out, world_xml(maze))
     print(f"wrote {out} (maze {maze.name!r}, {len(maze.walls)} walls, {len(maze.movers)} movers)")
 
@@ -166,6 +195,10 @@ def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``neatnc``: user errors print one line and exit 2."""
     args = build_parser().parse_args(argv)
+    warnings.formatwarning = _warning_line
+    # `kill` (SIGTERM) stops a command as Ctrl-C does: atomic writes remove their temporary files
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
     try:
         args.func(args)
     except NeatncError as e:
@@ -185,8 +218,21 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return 0
 
 
+def _warning_line(message, category, filename, lineno, line=None) -> str:  # noqa: ANN001
+    """Warnings as one line that says what happened, not where in the code."""
+    return f"neatnc: warning: {message}\n"
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 _DISK_ERRORS = {errno.ENOSPC, errno.EFBIG, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM}
+_DISK_ERRORS |= {errno.ENAMETOOLONG, errno.ENOTDIR, errno.EISDIR, errno.ELOOP}
 """Errors of the disk, not of the program: one line, no traceback."""

@@ -3,21 +3,18 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
-    from neatnc_mj.cli import UserError
+    from neatnc_mj.cli import UserError, check_out_file
     from neatnc_mj.cli_render import load_run
     from neatnc_mj.evaluate import evaluate_run, refuse_training, training_mazes
     from neatnc_mj.io import write_json
     from neatnc_mj.mazegen import maze_set
 
-    out = Path(args.out)
-    if out.suffix != ".json":
-        raise UserError(f"--out {out}: the record is JSON, give a path ending in .json")
-    if args.png is not None and Path(args.png).suffix != ".png":
-        raise UserError(f"--png {args.png}: give a path ending in .png")
+    out = check_out_file(args.out, (".json",), "--out")  # before anything runs
+    if args.png is not None:
+        check_out_file(args.png, (".png",), "--png")
     if args.phases < 1:
         raise UserError(f"--phases must be at least 1, got {args.phases}")
     info = load_run(args.run)

@@ -7,7 +7,13 @@ import signal
 import sys
 from pathlib import Path
 
-from neatnc_mj.cli import UserError, add_sensing_args, add_tensorboard_arg, add_trust_arg
+from neatnc_mj.cli import (
+    UserError,
+    add_sensing_args,
+    add_tensorboard_arg,
+    add_trust_arg,
+    check_out_file,
+)
 
 
 def _split(text: str) -> list[str]:
@@ -120,7 +126,7 @@ def cmd_report(args: argparse.Namespace) -> None:
     from neatnc_mj.report import ReportError, best_runs, load_rows, write_report
 
     root = Path(args.results)
-    out = Path(args.out) if args.out else root / "report.md"
+    out = check_out_file(args.out, (".md",), "--out") if args.out else root / "report.md"
     videos: dict[str, Path] = {}
     try:
         if args.videos:

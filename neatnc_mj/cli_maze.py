@@ -3,19 +3,16 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 
 def cmd_generate(args: argparse.Namespace) -> None:
-    from neatnc_mj.cli import UserError
+    from neatnc_mj.cli import check_out_file
     from neatnc_mj.maze import save_maze
     from neatnc_mj.mazegen import Knobs, generate
 
-    out = Path(args.out)
-    if out.suffix not in (".json", ".toml"):
-        raise UserError(f"--out {out}: a maze file must end in .json or .toml")
-    if args.png is not None and Path(args.png).suffix != ".png":
-        raise UserError(f"--png {args.png}: give a path ending in .png")
+    out = check_out_file(args.out, (".json", ".toml"), "--out")
+    if args.png is not None:
+        check_out_file(args.png, (".png",), "--png")
     maze = generate(args.seed, Knobs(args.cols, args.rows, args.loops, args.movers))
     save_maze(maze, out)
     print(

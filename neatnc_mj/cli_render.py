@@ -92,6 +92,9 @@ def _load_ppo_run(p: Path, spec: dict[str, Any]) -> RunInfo:
         final = json.loads((p / "final_episode.json").read_text())
     except (OSError, ValueError) as e:
         raise UserError(f"{p}: cannot read the run's files: {e}") from None
+    fit = final.get("fitness") if isinstance(final, dict) else None
+    if isinstance(fit, bool) or not isinstance(fit, (int, float)):
+        raise UserError(f"{p}/final_episode.json does not say the episode's fitness")
     return RunInfo(p, {**spec, "algo": "ppo"}, maze, {"fitness": final["fitness"]})
 
 
@@ -223,13 +226,11 @@ def population_traces(info: RunInfo, trust: bool = False) -> list[Trace]:
 
 
 def _check_output(path: str | Path, suffixes: tuple[str, ...], flag: str) -> Path:
-    p = Path(path)
-    if p.suffix.lower() not in suffixes:
-        raise UserError(f"{flag} {p}: give a path ending in {' or '.join(suffixes)}")
+    from neatnc_mj.cli import check_out_file
+
+    p = check_out_file(path, suffixes, flag)
     if not p.parent.is_dir():
         raise UserError(f"{flag} {p}: folder {p.parent} does not exist")
-    if p.is_dir():
-        raise UserError(f"{flag} {p}: is a folder")
     return p
 
 

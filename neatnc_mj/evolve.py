@@ -33,6 +33,7 @@ from neatnc_mj.episode import EpisodeResult, evaluate
 from neatnc_mj.errors import NeatncError
 from neatnc_mj.io import (
     UntrustedFile,
+    folder_lock,
     new_run_folder,
     read_signed_pickle,
     write_atomic,
@@ -106,7 +107,43 @@ def load_config(algo: str, path: str | Path | None = None, pop: int | None = Non
         if pop < 2:
             raise EvolveError(f"--pop must be at least 2, got {pop}")
         cfg.pop_size = pop
+    _check_later_errors(cfg, p)
     return cfg
+
+
+MAX_HIDDEN = 200
+"""The most hidden nodes a config may start genomes with."""
+
+
+def _check_later_errors(cfg: neat.Config, p: Path) -> None:
+    """What neat-python accepts when it reads a config but fails on (or runs forever with) only
+    later, in the first generation: refused now, before a run folder is made."""
+    g = cfg.genome_config
+    for kind, default, options, defs in (
+        ("activation", g.activation_default, g.activation_options, g.activation_defs),
+        ("aggregation", g.aggregation_default, g.aggregation_options, g.aggregation_function_defs),
+    ):
+        names = options if isinstance(options, list) else str(options).split()
+        for name in [default, *names]:
+            if name != "random" and not defs.is_valid(name):
+                raise EvolveError(
+                    f"config {p}: unknown {kind} function {name!r} (in {kind}_default or "
+                    f"{kind}_options)"
+                )
+    elitism, pop = cfg.reproduction_config.elitism, cfg.pop_size
+    if not 0 <= elitism <= pop:
+        raise EvolveError(f"config {p}: elitism = {elitism} must be between 0 and pop_size {pop}")
+    if not 0 < cfg.reproduction_config.survival_threshold <= 1:
+        raise EvolveError(f"config {p}: survival_threshold must be in (0, 1]")
+    if not cfg.species_set_config.compatibility_threshold > 0:
+        raise EvolveError(
+            f"config {p}: compatibility_threshold = "
+            f"{cfg.species_set_config.compatibility_threshold} must be > 0"
+        )
+    if not 0 <= g.num_hidden <= MAX_HIDDEN:
+        raise EvolveError(
+            f"config {p}: num_hidden = {g.num_hidden} must be between 0 and {MAX_HIDDEN}"
+        )
 
 
 def make_net(genome: Any, config: neat.Config) -> Any:
@@ -297,6 +334,24 @@ class Progress:
 
 
 def evolve(
+    spec: RunSpec | None,
+    out: str | Path,
+    *,
+    resume: bool = False,
+    **kwargs: Any,
+) -> dict[str, Any]:
+    """Run (or resume) an evolution in folder ``out`` and return its result record (see
+    ``_evolve`` for the options). A resume holds the folder's lock: a second process resuming the
+    same run is refused in one line."""
+    out = Path(out)
+    if not resume or not out.is_dir():
+        return _evolve(spec, out, resume=resume, **kwargs)
+    busy = f"{out} is being resumed by another process: wait for it to end"
+    with folder_lock(out, busy):
+        return _evolve(spec, out, resume=resume, **kwargs)
+
+
+def _evolve(
     spec: RunSpec | None,
     out: str | Path,
     *,

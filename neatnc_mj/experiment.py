@@ -298,7 +298,19 @@ class Results:
 
     def _meta(self) -> dict[str, Any]:
         path = self.root / "experiment.json"
-        return json.loads(path.read_text()) if path.is_file() else {"budget": {}}
+        if not path.is_file():
+            return {"budget": {}}
+        try:
+            meta = json.loads(path.read_text())
+        except (OSError, ValueError) as e:
+            why = f"{path} is unreadable ({e}): move it away to start anew"
+            raise ExperimentError(why) from None
+        if not isinstance(meta, dict) or not isinstance(meta.get("budget", {}), dict):
+            raise ExperimentError(
+                f"{path} is not an experiment record (an object with a budget): move it away "
+                "to start anew"
+            )
+        return meta
 
     @contextmanager
     def lock(self) -> Iterator[None]:

@@ -4,6 +4,7 @@ pickles (a resume file is read only if this user's key signed it)."""
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import hashlib
 import hmac
 import json
@@ -97,6 +98,25 @@ def new_run_folder(out: Path) -> str | None:
         )
     out.mkdir(parents=True, exist_ok=True)
     return None
+
+
+class FolderBusy(NeatncError):
+    """Another process holds a run folder's lock."""
+
+
+@contextlib.contextmanager
+def folder_lock(folder: str | Path, busy: str) -> Iterator[None]:
+    """Hold ``folder``'s lock (an ``flock`` on the folder itself, so nothing is added to it and
+    a killed holder releases it), or raise ``FolderBusy(busy)`` if another process holds it."""
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise FolderBusy(busy) from None
+        yield
+    finally:
+        os.close(fd)
 
 
 SIGNED = b"neatnc-mj signed pickle 1\n"

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import stat
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,6 +31,11 @@ except ImportError:  # Python 3.10
 ROBOT_RADIUS = 0.10
 MAX_SIZE = 1000.0
 """The largest arena side (m): a bound on what a maze file may ask MuJoCo to hold."""
+WALL_MARGIN = 1.0
+"""How far (m) a wall or a mover's centre may reach outside the arena (the paper's borders
+overhang it by 0.1 m)."""
+MAX_FILE_BYTES = 4_000_000
+"""The largest maze file read (a generated maze is about 3 kB)."""
 """Body radius of the robot in metres (paper: 10 px)."""
 
 PAPER_HEIGHT_PX = 600.0
@@ -192,6 +199,10 @@ def _box_disk_overlap(w: Wall, x: float, y: float, r: float) -> bool:
 def validate(m: Maze) -> None:
     """Refuse impossible geometry with a message naming the maze and the field."""
     where = f"maze {m.name!r}"
+    if not (m.name and len(m.name) <= 100 and m.name.isprintable()):
+        raise MazeError(
+            f"{where}: name must be 1 to 100 printable characters (no control characters)"
+        )
     w_, h_ = m.size
     if not (0 < w_ <= MAX_SIZE and 0 < h_ <= MAX_SIZE):
         raise MazeError(
@@ -202,6 +213,12 @@ def validate(m: Maze) -> None:
             raise MazeError(f"{where}: walls[{i}] needs x1 > x0 and y1 > y0, got {w}")
         if w.x1 <= 0 or w.y1 <= 0 or w.x0 >= w_ or w.y0 >= h_:
             raise MazeError(f"{where}: walls[{i}] lies outside the {w_} x {h_} m arena: {w}")
+        m_ = WALL_MARGIN
+        if w.x0 < -m_ or w.y0 < -m_ or w.x1 > w_ + m_ or w.y1 > h_ + m_:
+            raise MazeError(
+                f"{where}: walls[{i}] reaches more than {m_:g} m outside the {w_} x {h_} m "
+                f"arena: {w}"
+            )
     sx, sy, _ = m.start
     if not (0 <= sx <= w_ and 0 <= sy <= h_):
         raise MazeError(f"{where}: start ({sx}, {sy}) is outside the arena")
@@ -211,8 +228,15 @@ def validate(m: Maze) -> None:
     gx, gy = m.goal
     if not (0 <= gx <= w_ and 0 <= gy <= h_):
         raise MazeError(f"{where}: goal ({gx}, {gy}) is outside the arena")
-    if not m.goal_radius > 0:
-        raise MazeError(f"{where}: goal_radius must be positive, got {m.goal_radius}")
+    if not 0 < m.goal_radius <= max(w_, h_):
+        raise MazeError(
+            f"{where}: goal_radius must be positive and within the arena, got {m.goal_radius}"
+        )
+    if math.hypot(sx - gx, sy - gy) < m.goal_radius + ROBOT_RADIUS:
+        raise MazeError(
+            f"{where}: the goal (radius {m.goal_radius} m) covers the start ({sx}, {sy}): every "
+            "robot would arrive at step 0; move the goal or shrink goal_radius"
+        )
     for i, w in enumerate(m.walls):
         if w.x0 <= gx <= w.x1 and w.y0 <= gy <= w.y1:
             raise MazeError(f"{where}: goal ({gx}, {gy}) is inside walls[{i}]")
@@ -224,8 +248,23 @@ def validate(m: Maze) -> None:
             raise MazeError(f"{where}: movers[{i}].radius must be positive, got {mv.radius}")
         if mv.range_x < 0 or mv.range_y < 0:
             raise MazeError(f"{where}: movers[{i}] ranges must be >= 0, got {mv}")
-        if not math.isfinite(mv.speed):
-            raise MazeError(f"{where}: movers[{i}].speed must be a finite number")
+        big = max(w_, h_)
+        if not (
+            -WALL_MARGIN <= mv.cx <= w_ + WALL_MARGIN
+            and -WALL_MARGIN <= mv.cy <= h_ + WALL_MARGIN
+            and mv.range_x <= big
+            and mv.range_y <= big
+            and mv.radius <= big
+        ):
+            raise MazeError(
+                f"{where}: movers[{i}] must move within the arena (centre inside it, ranges and "
+                f"radius at most {big:g} m), got {mv}"
+            )
+        if not (math.isfinite(mv.speed) and abs(mv.speed) <= math.pi):
+            raise MazeError(
+                f"{where}: movers[{i}].speed must be a number of radians per step in "
+                f"[-pi, pi], got {mv.speed}"
+            )
         # a mover that covers the start at every phase makes every robot collide at step 0
         phi = np.linspace(0.0, 2 * np.pi, 721)
         gap = np.hypot(mv.cx + np.sin(phi) * mv.range_x - sx, mv.cy + np.cos(phi) * mv.range_y - sy)
@@ -246,7 +285,7 @@ def _floats(v: Any, n: int, fld: str) -> tuple[float, ...]:
         raise MazeError(f"{fld} must be a list of {n} numbers, got {v!r}")
     try:
         out = tuple(float(x) for x in v)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise MazeError(f"{fld} must be a list of {n} numbers, got {v!r}") from None
     if not all(math.isfinite(x) for x in out) or any(isinstance(x, bool) for x in v):
         raise MazeError(f"{fld} must be a list of {n} finite numbers, got {v!r}")
@@ -300,13 +339,35 @@ def maze_from_dict(d: Any, where: str = "maze") -> Maze:
         raise MazeError(f"{where}: {e}") from None
 
 
+def _read_small(p: Path) -> bytes:
+    """The bytes of ``p`` if it is a regular file of at most ``MAX_FILE_BYTES``; a FIFO, a device
+    or a huge file is refused without reading it (so nothing hangs or fills memory)."""
+    fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK)
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise MazeError(f"{p}: not a regular file; a maze file is JSON or TOML")
+        if st.st_size > MAX_FILE_BYTES:
+            raise MazeError(
+                f"{p}: {st.st_size:,} bytes is too large for a maze file (at most "
+                f"{MAX_FILE_BYTES:,})"
+            )
+        with os.fdopen(os.dup(fd), "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+    finally:
+        os.close(fd)
+    if len(data) > MAX_FILE_BYTES:
+        raise MazeError(f"{p}: too large for a maze file (at most {MAX_FILE_BYTES:,} bytes)")
+    return data
+
+
 def load_maze(path: str | Path) -> Maze:
     """Read a maze from a hand-written ``.json`` or ``.toml`` file."""
     p = Path(path)
     if p.suffix not in (".json", ".toml"):
         raise MazeError(f"{p}: a maze file must end in .json or .toml")
     try:
-        text = p.read_text(encoding="utf-8")
+        text = _read_small(p).decode("utf-8")
     except OSError as e:
         raise MazeError(f"{p}: cannot read maze file ({e.strerror})") from None
     except UnicodeDecodeError:
@@ -315,6 +376,8 @@ def load_maze(path: str | Path) -> Maze:
         d = json.loads(text) if p.suffix == ".json" else tomllib.loads(text)
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as e:
         raise MazeError(f"{p}: not valid {p.suffix[1:].upper()}: {e}") from None
+    except RecursionError:
+        raise MazeError(f"{p}: nested too deeply to be a maze file") from None
     return maze_from_dict(d, str(p))
 
 

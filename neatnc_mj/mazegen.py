@@ -271,6 +271,16 @@ def reachable(maze: Maze, step: float = 0.02, radius: float = ROBOT_RADIUS) -> b
 # ---------------------------------------------------------------- names and sets
 
 
+MAX_SET = 2000
+"""The most generated mazes one set may hold (each takes about 14 ms to build)."""
+MAX_SEED = 2**63 - 1
+
+
+def _whole(text: str) -> bool:
+    """Whether ``text`` is a whole number in ASCII digits (``str.isdigit`` also takes ``²``)."""
+    return text.isascii() and text.isdigit() and int(text) <= MAX_SEED
+
+
 def _knobs(parts: list[str], text: str) -> Knobs:
     kw: dict[str, object] = {}
     names = {f.name for f in fields(Knobs)}
@@ -282,6 +292,8 @@ def _knobs(parts: list[str], text: str) -> Knobs:
                 "random:20@0:cols=5:loops=0.25"
             )
         try:
+            if key != "loops" and not _whole(value):
+                raise ValueError(value)
             kw[key] = float(value) if key == "loops" else int(value)
         except ValueError:
             raise MazeError(f"bad value {value!r} for {key} in {text!r}") from None
@@ -296,8 +308,11 @@ def generated(name: str) -> Maze:
     """The maze a generated name (``random@SEED[:knob=value...]``) stands for."""
     head, *parts = str(name).split(":")
     _, _, seed = head.partition("@")
-    if not seed.isdigit():
-        raise MazeError(f"bad generated maze {name!r}: use random@SEED, e.g. random@17")
+    if not _whole(seed):
+        raise MazeError(
+            f"bad generated maze {name!r}: use random@SEED with a whole number SEED < 2**63, "
+            "e.g. random@17"
+        )
     return generate(int(seed), _knobs(parts, name))
 
 
@@ -316,10 +331,15 @@ def set_names(spec: str) -> list[str]:
         if p.startswith(PREFIX + ":"):
             head, *knobs = p.split(":")[1:]
             count, at, seed = head.partition("@")
-            if not (at and count.isdigit() and seed.isdigit() and int(count) > 0):
+            if not (at and _whole(count) and _whole(seed) and int(count) > 0):
                 raise MazeError(
-                    f"bad part {p!r} in maze set {spec!r}: use random:N@SEED with N >= 1, "
-                    "e.g. random:100@1000"
+                    f"bad part {p!r} in maze set {spec!r}: use random:N@SEED with whole numbers "
+                    "N >= 1 and SEED, e.g. random:100@1000"
+                )
+            if int(count) > MAX_SET or int(seed) + int(count) > MAX_SEED:
+                raise MazeError(
+                    f"bad part {p!r} in maze set {spec!r}: at most {MAX_SET} generated mazes "
+                    "in one set (they are built before anything runs)"
                 )
             suffix = _knobs(knobs, p).suffix()
             out += [f"{PREFIX}@{int(seed) + i}{suffix}" for i in range(int(count))]
@@ -329,8 +349,19 @@ def set_names(spec: str) -> list[str]:
 
 
 def maze_set(spec: str) -> list[Maze]:
-    """The mazes of a set spec (``set_names``); a bad part gets a one-line ``MazeError``."""
-    return [generated(n) if is_generated(n) else resolve_maze(n) for n in set_names(spec)]
+    """The mazes of a set spec (``set_names``); a bad part gets a one-line ``MazeError``, and so
+    do two parts whose mazes share a name (a run records its mazes by name)."""
+    names = set_names(spec)
+    mazes = [generated(n) if is_generated(n) else resolve_maze(n) for n in names]
+    seen: dict[str, str] = {}
+    for part, m in zip(names, mazes, strict=True):
+        if m.name in seen:
+            raise MazeError(
+                f"maze set {spec!r}: {seen[m.name]!r} and {part!r} are both named {m.name!r}; "
+                "give each maze its own name (a run records its mazes by name)"
+            )
+        seen[m.name] = part
+    return mazes
 
 
 def same_maze(a: Maze, b: Maze) -> bool:

@@ -160,6 +160,10 @@ def row_problem(root: Path, path: Path, row: Any) -> str | None:
     return None
 
 
+def _is_number(v: object) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
 def _run_dir(root: Path, row: Mapping[str, Any]) -> Path:
     return root / (row.get("run") or f"runs/{row['key']}")
 
@@ -368,7 +372,11 @@ def _convergence(
                 if isinstance(ck, dict) and ck.get("episodes"):
                     ppo.append(ck)
             elif isinstance(s := _read_json(d / "stats.json"), list) and s:
-                neat.setdefault(r["algo"], []).append(s)
+                if all(isinstance(g, dict) and _is_number(g.get("best_fitness")) for g in s):
+                    neat.setdefault(r["algo"], []).append(s)
+                else:
+                    why = f"{d / 'stats.json'}: skipped, not a list of generations"
+                    warnings.warn(why, stacklevel=2)
         if not neat and not ppo:
             continue
         n_all = Counter(r["algo"] for r in by_maze[m])

@@ -15,6 +15,7 @@ algorithm and maze (the ones ``neatnc report --videos`` renders).
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import warnings
 import zipfile
@@ -80,13 +81,22 @@ def export(src: Path, dst: Path, models: str = "all") -> tuple[int, int]:
     return len(rows), n_bytes
 
 
+def _terminate(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("src", type=Path, help="results folder of `neatnc experiment`")
     p.add_argument("dst", type=Path, help="where the copy goes (created or updated)")
     p.add_argument("--models", choices=("all", "best"), default="all", help="PPO models to keep")
     args = p.parse_args()
-    n, size = export(args.src, args.dst, args.models)
+    signal.signal(signal.SIGTERM, _terminate)  # `kill` ends it as Ctrl-C: no temporary files
+    try:
+        n, size = export(args.src, args.dst, args.models)
+    except KeyboardInterrupt:
+        print("export_results: interrupted; every file copied so far is whole", file=sys.stderr)
+        sys.exit(130)
     print(f"exported {n} rows and their runs to {args.dst} ({size / 1e6:.1f} MB)", file=sys.stderr)
 
 

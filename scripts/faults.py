@@ -377,6 +377,418 @@ def kill_cases(work: Path, rng: random.Random) -> list[Outcome]:
     return out
 
 
+# ---------------------------------------------------------------- hostile files and names
+
+PPO_RUN = Path(__file__).resolve().parent.parent / "docs/experiment/results/runs/ppo-smaze-s10"
+GRID = Path(__file__).resolve().parent.parent / "docs/experiment/results"
+
+
+def _pwn_b64(target: Path) -> dict:
+    import base64
+
+    return {":type:": "x", ":serialized:": base64.b64encode(pickle.dumps(_Pwn(target))).decode()}
+
+
+def _zip_edit(zpath: Path, change: Callable[[dict], None]) -> None:
+    import zipfile
+
+    with zipfile.ZipFile(zpath) as z:
+        files = {n: z.read(n) for n in z.namelist()}
+    change(files)
+    with zipfile.ZipFile(zpath, "w") as z:
+        for n, b in files.items():
+            z.writestr(n, b)
+
+
+def _poison_all(target: Path) -> Callable[[dict], None]:
+    def change(files: dict) -> None:
+        data = json.loads(files["data"])
+        for k, v in list(data.items()):
+            if isinstance(v, dict) and ":serialized:" in v:
+                data[k] = _pwn_b64(target)
+        files["data"] = json.dumps(data).encode()
+
+    return change
+
+
+def _poison_extra(target: Path) -> Callable[[dict], None]:
+    def change(files: dict) -> None:
+        data = json.loads(files["data"])
+        data["evil"] = _pwn_b64(target)
+        files["data"] = json.dumps(data).encode()
+
+    return change
+
+
+def _poison_weights(target: Path) -> Callable[[dict], None]:
+    def change(files: dict) -> None:
+        files["policy.pth"] = pickle.dumps(_Pwn(target))
+
+    return change
+
+
+def _results(d: Path, keys: tuple[str, ...] = ("neat-smaze-s0", "neat-nc-smaze-s0")) -> Path:
+    """A small results folder deep inside ``d`` (so a path that escapes it shows)."""
+    root = d / "a" / "b" / "results"
+    (root / "rows").mkdir(parents=True)
+    for k in keys:
+        shutil.copy(GRID / "rows" / f"{k}.json", root / "rows" / f"{k}.json")
+        shutil.copytree(GRID / "runs" / k, root / "runs" / k)
+    shutil.copy(GRID / "experiment.json", root / "experiment.json")
+    return root
+
+
+def _bad_row(root: Path, **change: object) -> None:
+    row = json.loads((GRID / "rows" / "neat-smaze-s1.json").read_text())
+    (root / "rows" / "neat-smaze-s1.json").write_text(json.dumps({**row, **change}))
+
+
+def _outside(d: Path, root: Path, before: set[Path]) -> bool:
+    """Whether a file appeared under ``d`` but outside ``root``."""
+    return any(not p.is_relative_to(root) for p in set(d.rglob("*")) - before)
+
+
+def hostile_cases(work: Path, rng: random.Random) -> list[Outcome]:
+    """Files someone hands you, names that would escape their folder, and the bad input that
+    ``docs/reliability.md``'s first 48 cases did not cover (issue 23)."""
+    out: list[Outcome] = []
+    base = work / "hbase"
+    code, err = neatnc(["evolve", "--out", str(base), *TINY], work)
+    assert code == 0, err
+    interrupted = work / "hint"
+    code, err = neatnc(["evolve", "--out", str(interrupted), *TINY], work)
+    (interrupted / "result.json").unlink()
+
+    def case(name: str) -> Path:
+        d = work / f"h-{len(out)}"
+        d.mkdir()
+        (d / "afile").write_text("x")
+        return d
+
+    def add(name: str, code: int, err: str, d: Path, outside: bool = False, ok: str = "—"):
+        o = outcome(name, code, err, d, ok)
+        if (d / "pwned").exists():
+            o.message = "UNPICKLED: hostile code ran"
+        if outside:
+            o.message = "WROTE OUTSIDE its folder: " + o.message
+        out.append(o)
+
+    # shared PPO models: nothing in them is unpickled
+    for name, poison, expect in (
+        ("model.zip: every pickled entry hostile, then evaluate", _poison_all, 0),
+        ("model.zip: an unknown pickled entry, then evaluate", _poison_extra, 2),
+        ("model.zip: hostile policy.pth (torch pickle), then evaluate", _poison_weights, 2),
+    ):
+        d = case(name)
+        shutil.copytree(PPO_RUN, d / "run")
+        _zip_edit(d / "run" / "model.zip", poison(d / "pwned"))
+        code, err = neatnc(
+            [
+                "evaluate",
+                str(d / "run"),
+                "--mazes",
+                "random@5",
+                "--phases",
+                "1",
+                "--out",
+                str(d / "e.json"),
+                "--quiet",
+            ],
+            d,
+        )
+        add(name, code, err, d, ok="yes" if code == expect else "no")
+    # resume files: unsigned pickles are refused before they are read
+    for name, cmd in (
+        ("checkpoint.pkl hostile, unsigned, then evolve --resume", ["evolve", "--resume"]),
+        ("checkpoint.pkl hostile, unsigned, then render --png", ["render"]),
+    ):
+        d = case(name)
+        shutil.copytree(interrupted if "resume" in name else base, d / "run")
+        (d / "run" / "checkpoint.pkl").write_bytes(pickle.dumps(_Pwn(d / "pwned")))
+        args = [*cmd, str(d / "run")] + (["--png", str(d / "m.png")] if cmd == ["render"] else [])
+        code, err = neatnc([*args, "--quiet"] if "resume" in name else args, d)
+        add(name, code, err, d)
+    d = case("PPO checkpoint.pkl hostile, unsigned, then train-ppo --resume")
+    (d / "run").mkdir()
+    spec = {"maze": "smaze", "steps": 512, "seed": 0, "n_steps": 256, "batch_size": 128}
+    (d / "run" / "run.json").write_text(json.dumps({"algo": "ppo", "spec": spec}))
+    shutil.copy(base / "maze.json", d / "run" / "maze.json")
+    (d / "run" / "checkpoint.pkl").write_bytes(pickle.dumps(_Pwn(d / "pwned")))
+    code, err = neatnc(["train-ppo", "--resume", str(d / "run"), "--quiet"], d)
+    add("PPO checkpoint.pkl hostile, unsigned, then train-ppo --resume", code, err, d)
+    d = case("a sweep's checkpoint.pkl hostile, then the sweep again")
+    sweep = ["experiment", "--mazes", "smaze", "--algos", "neat", "--runs", "1"]
+    sweep += ["--generations", "2", "--pop", "6", "--jobs", "1", "--quiet", "--out", str(d / "s")]
+    (d / "s" / "runs").mkdir(parents=True)
+    shutil.copytree(interrupted, d / "s" / "runs" / "neat-smaze-s0")
+    rs = json.loads((interrupted / "run.json").read_text())
+    rs["spec"].update(generations=2, pop=6, seed=0)
+    (d / "s" / "runs" / "neat-smaze-s0" / "run.json").write_text(json.dumps(rs))
+    ck = d / "s" / "runs" / "neat-smaze-s0" / "checkpoint.pkl"
+    ck.write_bytes(pickle.dumps(_Pwn(d / "pwned")))
+    code, err = neatnc(sweep, d)
+    failed = (d / "s" / "failed" / "neat-smaze-s0.txt").is_file()
+    add(
+        "a sweep's checkpoint.pkl hostile, then the sweep again",
+        code,
+        err,
+        d,
+        ok="yes" if failed else "no",
+    )
+    # names from rows are only names
+    for name, change in (
+        ('row with "key": "../../../X", then report', {"key": "../../../X"}),
+        ('row with "maze": "a/../../../X", then report', {"maze": "a/../../../X"}),
+        ('row with "run": "../../../X", then report', {"run": "../../../X"}),
+        ('row with "fitness": "high", then report', {"fitness": "high"}),
+        ('row with "algo": ["neat"], then report', {"algo": ["neat"]}),
+        ('row with "maze": 5, then report', {"maze": 5}),
+    ):
+        d = case(name)
+        root = _results(d)
+        _bad_row(root, **change)
+        before = set(d.rglob("*"))
+        code, err = neatnc(["report", str(root)], d)
+        add(name, code, err, d, _outside(d, root, before))
+    d = case("stats.json a list of numbers, then report")
+    root = _results(d)
+    (root / "runs" / "neat-smaze-s0" / "stats.json").write_text("[1, 2]")
+    code, err = neatnc(["report", str(root)], d)
+    add("stats.json a list of numbers, then report", code, err, d)
+    d = case("experiment.json a list, then the sweep")
+    root = _results(d)
+    (root / "experiment.json").write_text("[1]")
+    code, err = neatnc(["experiment", "--out", str(root), "--runs", "1", "--quiet"], d)
+    add("experiment.json a list, then the sweep", code, err, d)
+    for name, spoil in (
+        ("PPO run.json with an unknown key, then train-ppo --resume", "key"),
+        ("PPO run.json truncated, then train-ppo --resume", "cut"),
+        ("PPO final_episode.json a list, then render", "final"),
+    ):
+        d = case(name)
+        shutil.copytree(PPO_RUN, d / "run")
+        rj = d / "run" / "run.json"
+        if spoil == "key":
+            r = json.loads(rj.read_text())
+            r["spec"]["colour"] = "red"
+            rj.write_text(json.dumps(r))
+        elif spoil == "cut":
+            _truncate(rj)
+        else:
+            (d / "run" / "final_episode.json").write_text("[1]")
+        cmd = (
+            ["render", str(d / "run"), "--out", str(d / "v.mp4")]
+            if spoil == "final"
+            else ["train-ppo", "--resume", str(d / "run"), "--quiet"]
+        )
+        code, err = neatnc(cmd, d)
+        add(name, code, err, d)
+    d = case("export_results.py of a folder with hostile rows")
+    root = _results(d)
+    _bad_row(root, key="../../../X")
+    before = set(d.rglob("*"))
+    exp = [sys.executable, str(Path(__file__).parent / "export_results.py"), str(root)]
+    p = subprocess.run([*exp, str(d / "copy")], capture_output=True, text=True, cwd=d)
+    copied = sorted(x.name for x in (d / "copy" / "rows").iterdir())
+    add(
+        "export_results.py of a folder with hostile rows",
+        p.returncode,
+        p.stderr,
+        d,
+        _outside(d, root, before)
+        and not all(
+            x.is_relative_to(d / "copy") or x.is_relative_to(root)
+            for x in set(d.rglob("*")) - before
+        ),
+        ok="yes" if copied == ["neat-nc-smaze-s0.json", "neat-smaze-s0.json"] else "no",
+    )
+    d = case("export_results.py sent SIGTERM at a random moment")
+    root = _results(d, tuple(sorted(p.stem for p in (GRID / "rows").glob("neat-*-s1*.json"))))
+    proc = subprocess.Popen([*exp, str(d / "copy")], stderr=subprocess.PIPE, text=True, cwd=d)
+    time.sleep(rng.uniform(0.5, 1.5))
+    proc.terminate()
+    _, err = proc.communicate()
+    whole = all(
+        f.read_bytes() == (root / f.relative_to(d / "copy")).read_bytes()
+        for f in (d / "copy").rglob("*")
+        if f.is_file() and not f.name.startswith(".")
+    )
+    add(
+        "export_results.py sent SIGTERM at a random moment",
+        proc.returncode,
+        err,
+        d,
+        ok="yes" if whole else "no",
+    )
+    # paths
+    long = "x" * 300
+    for cmd, flag in (
+        (["world", "smaze"], ".xml"),
+        (["evaluate", str(base), "--mazes", "random@5", "--quiet"], ".json"),
+        (["report", str(GRID)], ".md"),
+    ):
+        for what, target in (
+            ("a dangling symlink", f"dang{flag}"),
+            ("under a regular file", f"afile/o{flag}"),
+            ("longer than the file system allows", f"{long}{flag}"),
+            ("a folder", f"folder{flag}"),
+        ):
+            if cmd[0] == "report" and what == "a dangling symlink":
+                continue
+            name = f"{cmd[0]} --out {what}"
+            d = case(name)
+            (d / f"dang{flag}").symlink_to(d / "nowhere")
+            (d / f"folder{flag}").mkdir()
+            code, err = neatnc([*cmd, "--out", target], d)
+            add(name, code, err, d)
+    # maze files
+    d = case("maze file: a FIFO")
+    os.mkfifo(d / "m.json")
+    try:
+        code, err = neatnc(["world", str(d / "m.json"), "--out", "w.xml"], d, timeout=30)
+    except subprocess.TimeoutExpired:
+        code, err = -1, "HUNG (30 s)"
+    add("maze file: a FIFO", code, err, d)
+    for name, make in (
+        ("maze file: /dev/zero (a symlink m.json to it)", lambda f: f.symlink_to("/dev/zero")),
+        ("maze file: 200 MB", lambda f: os.truncate(f.open("wb").name, 200_000_000)),
+        ("maze file: a 100,000-deep JSON array", lambda f: f.write_text("[" * 100_000)),
+        (
+            "maze file: control characters in the name",
+            lambda f: f.write_text(_maze(name="a\x00<b>\x1b")),
+        ),
+        (
+            "maze file: a mover speed of 1e308",
+            lambda f: f.write_text(
+                _maze(
+                    movers=[
+                        {
+                            "cx": 2.0,
+                            "cy": 1.0,
+                            "radius": 0.1,
+                            "range_x": 0,
+                            "range_y": 0.5,
+                            "speed": 1e308,
+                        }
+                    ]
+                )
+            ),
+        ),
+        (
+            "maze file: a wall from -1e308 to 1e308",
+            lambda f: f.write_text(
+                _maze(walls=[{"x0": -1e308, "y0": 0.0, "x1": 1e308, "y1": 0.1}])
+            ),
+        ),
+        (
+            "maze file: a 400-digit integer size",
+            lambda f: f.write_text(
+                _maze().replace('"size": [4.0, 2.0]', '"size": [' + "9" * 400 + ", 2.0]")
+            ),
+        ),
+        (
+            "maze file: a goal radius that covers the start",
+            lambda f: f.write_text(_maze(goal_radius=3.5)),
+        ),
+    ):
+        d = case(name)
+        make(d / "m.json")
+        try:
+            code, err = neatnc(["world", str(d / "m.json"), "--out", "w.xml"], d, timeout=60)
+        except subprocess.TimeoutExpired:
+            code, err = -1, "HUNG (60 s)"
+        add(name, code, err, d)
+    # maze specs
+    for name, spec in (
+        ("maze spec random@² (a non-ASCII digit)", ["world", "random@²", "--out", "w.xml"]),
+        ("maze spec random:²@0 as a training set", ["evolve", "--train-mazes", "random:²@0"]),
+        (
+            "maze spec random:100000@0 as a training set",
+            ["evolve", "--train-mazes", "random:100000@0"],
+        ),
+        (
+            "maze spec random:10000000000@0",
+            ["evaluate", str(base), "--mazes", "random:10000000000@0"],
+        ),
+    ):
+        d = case(name)
+        extra = ["--out", str(d / "o")] if spec[0] == "evolve" else []
+        extra += ["--out", str(d / "e.json")] if spec[0] == "evaluate" else []
+        code, err = neatnc([*spec, *extra], d, timeout=120)
+        add(name, code, err, d)
+    d = case("two training mazes with the same name")
+    for f, maze in (("a.json", MAZE_OK), ("b.json", {**MAZE_OK, "goal": [3.0, 1.0]})):
+        (d / f).write_text(json.dumps(maze))
+    code, err = neatnc(["evolve", "--train-mazes", "a.json,b.json", "--out", "o", *TINY], d)
+    add("two training mazes with the same name", code, err, d)
+    # NEAT configs neat-python rejects only later
+    shipped = Path(__file__).resolve().parent.parent / "neatnc_mj" / "configs" / "neat-nc.ini"
+    for name, key, value in (
+        ("NEAT config: an unknown activation", "activation_options", "tanh bogus"),
+        ("NEAT config: elitism above the population", "elitism", "60"),
+        ("NEAT config: a negative compatibility threshold", "compatibility_threshold", "-1"),
+        ("NEAT config: num_hidden = 5000, full connection", "num_hidden", "5000"),
+    ):
+        d = case(name)
+        text = re.sub(rf"(?m)^{key}\s*=.*$", f"{key} = {value}", shipped.read_text())
+        if key == "num_hidden":
+            text = re.sub(r"(?m)^initial_connection\s*=.*$", "initial_connection = full", text)
+        (d / "c.ini").write_text(text)
+        code, err = neatnc(["evolve", "--config", "c.ini", "--out", "o", *TINY], d, timeout=120)
+        add(name, code, err, d, ok="yes" if not (d / "o").exists() else "no")
+    # a second resume of a running run
+    d = case("a second evolve --resume of a run being resumed")
+    long_run = ["evolve", "--out", str(d / "run"), "--generations", "40", "--pop", "20"]
+    _kill_after(
+        [*long_run, "--workers", "1", "--quiet"],
+        d,
+        lambda: (d / "run" / "checkpoint.pkl").is_file(),
+        0.0,
+    )
+    first = subprocess.Popen(
+        [*PY, "evolve", "--resume", str(d / "run"), "--quiet"],
+        cwd=d,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    time.sleep(3.0)
+    code, err = neatnc(["evolve", "--resume", str(d / "run"), "--quiet"], d)
+    first.kill()
+    first.wait()
+    add("a second evolve --resume of a run being resumed", code, err, d)
+    # SIGTERM to render
+    d = case("render sent SIGTERM at a random moment")
+    proc = subprocess.Popen(
+        [*PY, "render", str(base), "--out", str(d / "v.mp4")],
+        cwd=d,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    while not any(d.glob(".v.mp4.*")) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.01)
+    time.sleep(rng.uniform(0.0, 1.0))
+    proc.terminate()
+    _, err = proc.communicate()
+    add("render sent SIGTERM at a random moment", proc.returncode, err, d)
+    # a tampered winner
+    d = case("winner.json with its fitness changed, then replay")
+    shutil.copytree(base, d / "run")
+    w = json.loads((d / "run" / "winner.json").read_text())
+    w["metadata"]["fitness"] += 100.0
+    (d / "run" / "winner.json").write_text(json.dumps(w))
+    p = subprocess.run([*PY, "replay", str(d / "run")], capture_output=True, text=True, cwd=d)
+    said = "does not reproduce the stored fitness" in p.stdout
+    add(
+        "winner.json with its fitness changed, then replay",
+        p.returncode,
+        p.stdout.strip().splitlines()[-1] if said else p.stderr,
+        d,
+        ok="yes" if said else "no",
+    )
+    return out
+
+
 def _rows(folder: Path) -> list:
     """A sweep's rows without their wall times."""
     return sorted(
@@ -388,7 +800,7 @@ def _rows(folder: Path) -> list:
 def table(rows: list[Outcome]) -> str:
     head = (
         "| # | what was tried | exit | message (first line) | traceback | partial file left "
-        "| resumed = uninterrupted |\n|---|---|---|---|---|---|---|\n"
+        "| resumed = uninterrupted, or as expected |\n|---|---|---|---|---|---|---|\n"
     )
     body = [
         f"| {i} | {o.case} | {o.code} | {o.message.replace('|', '/')} | "
@@ -404,26 +816,34 @@ def main() -> None:
         "--out", type=Path, help="Markdown file to write the table into (between markers)"
     )
     ap.add_argument("--seed", type=int, default=0, help="seed of the random kill moments")
+    ap.add_argument("--only", choices=["hostile"], help="run only these cases (no --out)")
     a = ap.parse_args()
     rng = random.Random(a.seed)
     env_display = os.environ.get("DISPLAY")
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        rows = file_cases(work) + run_file_cases(work) + option_cases(work) + kill_cases(work, rng)
+        if a.only == "hostile":
+            rows = hostile_cases(work, rng)
+        else:
+            rows = file_cases(work) + run_file_cases(work) + option_cases(work)
+            rows += kill_cases(work, rng) + hostile_cases(work, rng)
     if env_display is not None:
         os.environ["DISPLAY"] = env_display
     text = table(rows)
     bad = [
         o
         for o in rows
-        if o.traceback or o.partial or o.resumed_equal == "no" or o.message.startswith("UNPICKLED")
+        if o.traceback
+        or o.partial
+        or o.resumed_equal == "no"
+        or o.message.startswith(("UNPICKLED", "WROTE OUTSIDE", "HUNG"))
     ]
     print(text)
     print(
         f"{len(rows)} cases; {len(bad)} with a traceback, a partial file, an unpickled file or a "
         "resume that differs"
     )
-    if a.out:
+    if a.out and not a.only:
         doc = (
             a.out.read_text() if a.out.is_file() else "<!-- faults:begin -->\n<!-- faults:end -->\n"
         )
