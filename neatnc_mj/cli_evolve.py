@@ -47,6 +47,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
             motion=args.motion,
             train_mazes=args.train_mazes,
             mazes_per_generation=args.mazes_per_generation,
+            fitness=args.fitness,
         )
         name = "multi" if args.train_mazes else Path(str(args.maze)).stem
         out = Path(args.out or f"runs/{args.algo}-{name}-s{args.seed}")
@@ -151,6 +152,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--out", help="run folder (default: runs/ALGO-MAZE-sSEED)")
     s.add_argument("--config", help="your own neat-python INI instead of the shipped one")
     add_sensing_args(s)
+    s.add_argument(
+        "--fitness",
+        choices=["paper", "geodesic"],
+        default="paper",
+        help="paper (the default): progress towards the goal in a straight line; geodesic: "
+        "progress along the maze (not deceptive where the goal lies behind a wall)",
+    )
     add_tensorboard_arg(s, "best and mean fitness, species, arrived, collided per generation")
     s.add_argument(
         "--workers",

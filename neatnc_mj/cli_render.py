@@ -105,7 +105,8 @@ def _sensing(spec: dict[str, Any]) -> dict[str, Any]:
 
 def _options(spec: dict[str, Any]) -> dict[str, Any]:
     """The simulator options an evolution run was made with (its sensing and ``motion``)."""
-    return {**_sensing(spec), "motion": spec.get("motion", "physics")}
+    opts = {**_sensing(spec), "motion": spec.get("motion", "physics")}
+    return opts | ({"fitness": spec["fitness"]} if spec.get("fitness", "paper") != "paper" else {})
 
 
 def _mismatch(message: str, strict: bool, run: Path | None = None) -> None:

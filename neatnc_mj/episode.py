@@ -76,8 +76,10 @@ def run_episode(
     *,
     max_steps: int = fit.EPISODE_STEPS,
     record: Sequence[int] = (),
+    fitness: str = "paper",
 ) -> EpisodeResult:
-    """Drive ``sim``'s agents with ``policies`` (one each, reset by the caller) for one episode."""
+    """Drive ``sim``'s agents with ``policies`` (one each, reset by the caller) for one episode;
+    ``fitness`` names the displacement term (``fitness.FITNESSES``)."""
     if observation not in OBSERVATIONS:
         raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
     n = sim.n_agents
@@ -87,7 +89,7 @@ def run_episode(
     goal = np.asarray(maze.goal, dtype=np.float64)
     zone = np.asarray(maze.see_zone, dtype=np.float64)
     state = sim.reset(phases=phases)
-    total = fit.Fitness(n)
+    total = fit.Fitness(n, _field(maze, fitness))
     steps = np.zeros(n, dtype=np.int64)
     traces = {i: Trace() for i in record}
     for i, tr in traces.items():
@@ -143,9 +145,23 @@ def evaluate(
     cells: str = DEFAULT_CELLS,
     radar_range: float = RADAR_RANGE,
     motion: str = "physics",
+    fitness: str = "paper",
 ) -> EpisodeResult:
     """One episode of ``policies`` in a fresh simulator of ``maze`` (``cells``,
     ``radar_range`` and ``motion`` as ``Simulator``'s)."""
     options = {"cells": cells, "radar_range": radar_range, "motion": motion}
     with Simulator(maze, len(policies), observe=(observation,), **options) as sim:
-        return run_episode(sim, policies, observation, phases, max_steps=max_steps, record=record)
+        return run_episode(
+            sim, policies, observation, phases, max_steps=max_steps, record=record, fitness=fitness
+        )
+
+
+def _field(maze: Maze, fitness: str) -> Any:
+    """The distance along ``maze`` for the ``geodesic`` fitness, None for the paper's."""
+    if fitness not in fit.FITNESSES:
+        raise ValueError(f"fitness must be one of {', '.join(fit.FITNESSES)}, got {fitness!r}")
+    if fitness == "paper":
+        return None
+    from neatnc_mj.geodesic import field_for
+
+    return field_for(maze)

@@ -102,6 +102,8 @@ def evaluate_run(
             else:
                 net = copy.deepcopy(info.winner["net"])
                 options = {**sensing, "motion": spec.get("motion", "physics")}
+                if spec.get("fitness", "paper") != "paper":
+                    options["fitness"] = spec["fitness"]
                 rec = (0,) if keep_paths else ()
                 res = evaluate_nets(maze, algo, [net], episode_phases(maze, s), rec, options)
                 ep = res.summary(0)

@@ -31,6 +31,7 @@ from neatnc_mj import __version__
 from neatnc_mj.border import DEFAULT_CELLS, check_sensing
 from neatnc_mj.episode import EpisodeResult, evaluate
 from neatnc_mj.errors import NeatncError
+from neatnc_mj.fitness import FITNESSES
 from neatnc_mj.io import (
     UntrustedFile,
     folder_lock,
@@ -269,11 +270,14 @@ class RunSpec:
     """A maze set (``neatnc_mj.mazegen.maze_set``) to train in instead of ``maze``: every
     generation each genome drives in the same ``mazes_per_generation`` mazes drawn from it."""
     mazes_per_generation: int = 1
+    fitness: str = "paper"
+    """``paper`` or ``geodesic`` (``neatnc_mj.fitness.FITNESSES``)."""
 
     @property
     def options(self) -> dict[str, Any]:
-        """The simulator's options of this run."""
-        return {"cells": self.cells, "radar_range": self.radar_range, "motion": self.motion}
+        """The episode's options of this run (simulator and fitness)."""
+        opts = {"cells": self.cells, "radar_range": self.radar_range, "motion": self.motion}
+        return opts | ({"fitness": self.fitness} if self.fitness != "paper" else {})
 
 
 def spec_from_json(stored: dict[str, Any]) -> RunSpec:
@@ -387,6 +391,10 @@ def _evolve(
             spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
         except ValueError as e:
             raise EvolveError(str(e)) from None
+        if spec.fitness not in FITNESSES:
+            raise EvolveError(
+                f"--fitness must be one of {', '.join(FITNESSES)}, got {spec.fitness!r}"
+            )
         if spec.motion not in MOTIONS:
             raise EvolveError(f"--motion must be one of {', '.join(MOTIONS)}, got {spec.motion!r}")
         train = None

@@ -6,6 +6,7 @@ fitness (``Fitness.total``), and the same per-step terms are the Gymnasium env's
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,6 +24,9 @@ GOAL_TIME_BONUS = 5.0
 COLLISION_PENALTY = -100.0
 EPISODE_STEPS = 1000
 TERMS = ("displacement", "see_zone", "smoothness", "goal", "collision")
+FITNESSES = ("paper", "geodesic")
+"""``paper``: displacement towards the goal in a straight line (the paper's); ``geodesic``: the
+decrease of the distance to the goal along the maze (``neatnc_mj.geodesic``), all else alike."""
 _CONSTS = np.array(
     [
         CM,
@@ -103,6 +107,8 @@ class Fitness:
     """Named fitness sums of ``n`` agents over one episode."""
 
     n: int
+    distance: Callable[[np.ndarray], np.ndarray] | None = None
+    """The distance along the maze (m) for the ``geodesic`` fitness; None: the paper's."""
     sums: dict[str, np.ndarray] = field(init=False)
 
     def __post_init__(self) -> None:
@@ -127,7 +133,14 @@ class Fitness:
         zone: tuple[float, float, float, float] | np.ndarray,
     ) -> None:
         """``add(idx, step_terms(...))`` in one compiled loop, the same sums bit for bit; the
-        arrays hold every agent (n, ...), ``idx`` picks those that ran."""
+        arrays hold every agent (n, ...), ``idx`` picks those that ran. With a ``distance``, the
+        displacement is the decrease of the distance along the maze (cm)."""
+        if self.distance is not None:
+            p, c = prev[idx, :2], cur[idx, :2]
+            terms = step_terms(p, c, out0[idx], t, collided[idx], arrived[idx], goal_pos, zone)
+            terms["displacement"] = CM * (self.distance(p) - self.distance(c))
+            self.add(idx, terms)
+            return
         add_step_terms(
             self._table,
             idx,

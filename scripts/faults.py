@@ -438,7 +438,7 @@ def _results(d: Path, keys: tuple[str, ...] = ("neat-smaze-s0", "neat-nc-smaze-s
     return root
 
 
-def _bad_row(root: Path, **change: object) -> None:
+def _spoil_row(root: Path, **change: object) -> None:
     row = json.loads((GRID / "rows" / "neat-smaze-s1.json").read_text())
     (root / "rows" / "neat-smaze-s1.json").write_text(json.dumps({**row, **change}))
 
@@ -546,7 +546,7 @@ def hostile_cases(work: Path, rng: random.Random) -> list[Outcome]:
     ):
         d = case(name)
         root = _results(d)
-        _bad_row(root, **change)
+        _spoil_row(root, **change)
         before = set(d.rglob("*"))
         code, err = neatnc(["report", str(root)], d)
         add(name, code, err, d, _outside(d, root, before))
@@ -585,7 +585,7 @@ def hostile_cases(work: Path, rng: random.Random) -> list[Outcome]:
         add(name, code, err, d)
     d = case("export_results.py of a folder with hostile rows")
     root = _results(d)
-    _bad_row(root, key="../../../X")
+    _spoil_row(root, key="../../../X")
     before = set(d.rglob("*"))
     exp = [sys.executable, str(Path(__file__).parent / "export_results.py"), str(root)]
     p = subprocess.run([*exp, str(d / "copy")], capture_output=True, text=True, cwd=d)

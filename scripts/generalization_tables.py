@@ -24,6 +24,7 @@ from neatnc_mj.evaluate import success_interval
 LABELS = {"neat-nc": "NEAT-NC (cells)", "neat": "NEAT (radar)", "ppo-radar": "PPO (radar)"}
 LABELS["ppo-cells"] = "PPO (cells)"
 LABELS["neat-nc-g30"] = "NEAT-NC (cells), 30 generations"
+LABELS["neat-nc-geo"] = "NEAT-NC (cells), geodesic fitness"
 PAPER = {"smaze": "the S maze", "dynamic": "the dynamic maze", "zigzag": "the zigzag"}
 
 
