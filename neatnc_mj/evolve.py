@@ -131,9 +131,8 @@ def _check_later_errors(cfg: neat.Config, p: Path) -> None:
                     f"config {p}: unknown {kind} function {name!r} (in {kind}_default or "
                     f"{kind}_options)"
                 )
-    elitism, pop = cfg.reproduction_config.elitism, cfg.pop_size
-    if not 0 <= elitism <= pop:
-        raise EvolveError(f"config {p}: elitism = {elitism} must be between 0 and pop_size {pop}")
+    if cfg.reproduction_config.elitism < 0:
+        raise EvolveError(f"config {p}: elitism must be >= 0")
     if not 0 < cfg.reproduction_config.survival_threshold <= 1:
         raise EvolveError(f"config {p}: survival_threshold must be in (0, 1]")
     if not cfg.species_set_config.compatibility_threshold > 0:
@@ -414,6 +413,14 @@ def _evolve(
         else:
             maze = resolve_maze(spec.maze)
         cfg = load_config(spec.algo, config, spec.pop)  # check before touching the disk
+        rc = cfg.reproduction_config
+        keep = max(rc.elitism, rc.min_species_size)
+        if spec.generations > 1 and spec.pop < keep:
+            raise EvolveError(
+                f"--pop {spec.pop} is below what each species keeps (elitism {rc.elitism}, "
+                f"min_species_size {rc.min_species_size} in the config): neat-python could not "
+                f"breed a second generation; give --pop {keep} or more, or lower elitism"
+            )
         problem = new_run_folder(out)
         if problem:
             raise EvolveError(problem)

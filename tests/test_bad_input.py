@@ -168,7 +168,7 @@ def test_two_training_mazes_with_one_name_are_refused(tmp_path, capsys):
     ("key", "value", "needle"),
     [
         ("activation_options", "tanh bogus", "unknown activation function 'bogus'"),
-        ("elitism", "60", "elitism = 60"),
+        ("elitism", "60", "below what each species keeps (elitism 60"),
         ("compatibility_threshold", "-1", "compatibility_threshold = -1.0 must be > 0"),
         ("num_hidden", "5000", "num_hidden = 5000"),
     ],
