@@ -333,8 +333,8 @@ def set_names(spec: str) -> list[str]:
             count, at, seed = head.partition("@")
             if not (at and _whole(count) and _whole(seed) and int(count) > 0):
                 raise MazeError(
-                    f"bad part {p!r} in maze set {spec!r}: use random:N@SEED with whole numbers "
-                    "N >= 1 and SEED, e.g. random:100@1000"
+                    f"bad part {p!r} in maze set {spec!r}: use random:N@SEED with N >= 1 "
+                    "(whole numbers in ASCII digits), e.g. random:100@1000"
                 )
             if int(count) > MAX_SET or int(seed) + int(count) > MAX_SEED:
                 raise MazeError(

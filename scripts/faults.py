@@ -816,7 +816,7 @@ def main() -> None:
         "--out", type=Path, help="Markdown file to write the table into (between markers)"
     )
     ap.add_argument("--seed", type=int, default=0, help="seed of the random kill moments")
-    ap.add_argument("--only", choices=["hostile"], help="run only these cases (no --out)")
+    ap.add_argument("--only", choices=["hostile", "kill"], help="run only these cases (no --out)")
     a = ap.parse_args()
     rng = random.Random(a.seed)
     env_display = os.environ.get("DISPLAY")
@@ -824,6 +824,8 @@ def main() -> None:
         work = Path(tmp)
         if a.only == "hostile":
             rows = hostile_cases(work, rng)
+        elif a.only == "kill":
+            rows = kill_cases(work, rng)
         else:
             rows = file_cases(work) + run_file_cases(work) + option_cases(work)
             rows += kill_cases(work, rng) + hostile_cases(work, rng)
