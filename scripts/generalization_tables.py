@@ -25,6 +25,7 @@ LABELS = {"neat-nc": "NEAT-NC (cells)", "neat": "NEAT (radar)", "ppo-radar": "PP
 LABELS["ppo-cells"] = "PPO (cells)"
 LABELS["neat-nc-g30"] = "NEAT-NC (cells), 30 generations"
 LABELS["neat-nc-geo"] = "NEAT-NC (cells), geodesic fitness"
+LABELS["neat-nc-geo-k6"] = "NEAT-NC (cells), geodesic fitness, 6 mazes per generation"
 PAPER = {"smaze": "the S maze", "dynamic": "the dynamic maze", "zigzag": "the zigzag"}
 
 
