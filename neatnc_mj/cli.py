@@ -76,6 +76,17 @@ TMP_EXTRA = 24
 names are held to 255 bytes, the limit of Linux's file systems."""
 
 
+def add_fitness_arg(s: argparse.ArgumentParser) -> None:
+    """``--fitness paper|geodesic``: the displacement term of the fitness (PPO: of the reward)."""
+    s.add_argument(
+        "--fitness",
+        choices=["paper", "geodesic"],
+        default="paper",
+        help="paper (the default): progress towards the goal in a straight line; geodesic: "
+        "progress along the maze (not deceptive where the goal lies behind a wall)",
+    )
+
+
 def add_trust_arg(s: argparse.ArgumentParser) -> None:
     """``--trust-checkpoint``: read a resume file this user's key did not sign."""
     s.add_argument(

@@ -8,7 +8,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from neatnc_mj.cli import UserError, add_sensing_args, add_tensorboard_arg, add_trust_arg
+from neatnc_mj.cli import (
+    UserError,
+    add_fitness_arg,
+    add_sensing_args,
+    add_tensorboard_arg,
+    add_trust_arg,
+)
 
 
 def _summary(result: dict[str, Any], out: Path) -> str:
@@ -152,13 +158,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--out", help="run folder (default: runs/ALGO-MAZE-sSEED)")
     s.add_argument("--config", help="your own neat-python INI instead of the shipped one")
     add_sensing_args(s)
-    s.add_argument(
-        "--fitness",
-        choices=["paper", "geodesic"],
-        default="paper",
-        help="paper (the default): progress towards the goal in a straight line; geodesic: "
-        "progress along the maze (not deceptive where the goal lies behind a wall)",
-    )
+    add_fitness_arg(s)
     add_tensorboard_arg(s, "best and mean fitness, species, arrived, collided per generation")
     s.add_argument(
         "--workers",

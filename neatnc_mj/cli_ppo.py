@@ -6,7 +6,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from neatnc_mj.cli import UserError, add_sensing_args, add_tensorboard_arg, add_trust_arg
+from neatnc_mj.cli import (
+    UserError,
+    add_fitness_arg,
+    add_sensing_args,
+    add_tensorboard_arg,
+    add_trust_arg,
+)
 
 
 def cmd_train_ppo(args: argparse.Namespace) -> None:
@@ -27,6 +33,7 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
             cells=args.cells,
             radar_range=args.radar_range,
             train_mazes=args.train_mazes,
+            fitness=args.fitness,
         )
         name = "multi" if args.train_mazes else Path(str(args.maze)).stem
         out = Path(args.out or f"runs/ppo-{name}-s{args.seed}")
@@ -97,6 +104,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=["radar", "cells"],
         help="radar (the paper's) or cells",
     )
+    add_fitness_arg(s)
     s.add_argument("--n-steps", type=int, default=4096, help="rollout length (paper: 4096)")
     s.add_argument(
         "--envs",

@@ -99,14 +99,15 @@ def _load_ppo_run(p: Path, spec: dict[str, Any]) -> RunInfo:
 
 
 def _sensing(spec: dict[str, Any]) -> dict[str, Any]:
-    """The sensing options a run was made with (``cells``, ``radar_range``)."""
-    return {"cells": spec["cells"], "radar_range": float(spec["radar_range"])}
+    """The sensing options a run was made with (``cells``, ``radar_range``), and its
+    ``fitness`` where it is not the paper's."""
+    out = {"cells": spec["cells"], "radar_range": float(spec["radar_range"])}
+    return out | ({"fitness": spec["fitness"]} if spec.get("fitness", "paper") != "paper" else {})
 
 
 def _options(spec: dict[str, Any]) -> dict[str, Any]:
     """The simulator options an evolution run was made with (its sensing and ``motion``)."""
-    opts = {**_sensing(spec), "motion": spec.get("motion", "physics")}
-    return opts | ({"fitness": spec["fitness"]} if spec.get("fitness", "paper") != "paper" else {})
+    return {**_sensing(spec), "motion": spec.get("motion", "physics")}
 
 
 def _mismatch(message: str, strict: bool, run: Path | None = None) -> None:

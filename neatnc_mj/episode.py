@@ -89,7 +89,7 @@ def run_episode(
     goal = np.asarray(maze.goal, dtype=np.float64)
     zone = np.asarray(maze.see_zone, dtype=np.float64)
     state = sim.reset(phases=phases)
-    total = fit.Fitness(n, _field(maze, fitness))
+    total = fit.Fitness(n, fit.distance_for(maze, fitness))
     steps = np.zeros(n, dtype=np.int64)
     traces = {i: Trace() for i in record}
     for i, tr in traces.items():
@@ -154,14 +154,3 @@ def evaluate(
         return run_episode(
             sim, policies, observation, phases, max_steps=max_steps, record=record, fitness=fitness
         )
-
-
-def _field(maze: Maze, fitness: str) -> Any:
-    """The distance along ``maze`` for the ``geodesic`` fitness, None for the paper's."""
-    if fitness not in fit.FITNESSES:
-        raise ValueError(f"fitness must be one of {', '.join(fit.FITNESSES)}, got {fitness!r}")
-    if fitness == "paper":
-        return None
-    from neatnc_mj.geodesic import field_for
-
-    return field_for(maze)

@@ -83,6 +83,8 @@ def evaluate_run(
         raise MazeError(f"--phases must be at least 1, got {phases}")
     spec, algo = info.spec, info.spec["algo"]
     sensing = {"cells": spec["cells"], "radar_range": float(spec["radar_range"])}
+    if spec.get("fitness", "paper") != "paper":
+        sensing["fitness"] = spec["fitness"]
     model = None
     if algo == "ppo":
         from neatnc_mj.ppo import load_model
@@ -102,8 +104,6 @@ def evaluate_run(
             else:
                 net = copy.deepcopy(info.winner["net"])
                 options = {**sensing, "motion": spec.get("motion", "physics")}
-                if spec.get("fitness", "paper") != "paper":
-                    options["fitness"] = spec["fitness"]
                 rec = (0,) if keep_paths else ()
                 res = evaluate_nets(maze, algo, [net], episode_phases(maze, s), rec, options)
                 ep = res.summary(0)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -40,6 +41,17 @@ _CONSTS = np.array(
     ],
     dtype=np.float64,
 )
+
+
+def distance_for(maze: Any, fitness: str) -> Callable[[np.ndarray], np.ndarray] | None:
+    """The distance along ``maze`` that the ``geodesic`` fitness pays; None for the paper's."""
+    if fitness not in FITNESSES:
+        raise ValueError(f"fitness must be one of {', '.join(FITNESSES)}, got {fitness!r}")
+    if fitness == "paper":
+        return None
+    from neatnc_mj.geodesic import field_for
+
+    return field_for(maze)
 
 
 def displacement(prev: np.ndarray, cur: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -90,11 +102,18 @@ def step_terms(
     arrived: np.ndarray,
     goal_pos: np.ndarray,
     zone: tuple[float, float, float, float],
+    distance: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> dict[str, np.ndarray]:
-    """The five terms of one step for agents that were running before it (arrays of n)."""
+    """The five terms of one step for agents that were running before it (arrays of n); with
+    ``distance`` (the ``geodesic`` fitness) the displacement is its decrease (cm)."""
     n = len(cur)
+    moved = (
+        displacement(prev, cur, goal_pos)
+        if distance is None
+        else CM * (distance(prev) - distance(cur))
+    )
     return {
-        "displacement": displacement(prev, cur, goal_pos),
+        "displacement": moved,
         "see_zone": see_zone(cur, zone),
         "smoothness": smoothness(out0),
         "goal": np.where(arrived, goal(t), 0.0) * np.ones(n),
@@ -136,10 +155,8 @@ class Fitness:
         arrays hold every agent (n, ...), ``idx`` picks those that ran. With a ``distance``, the
         displacement is the decrease of the distance along the maze (cm)."""
         if self.distance is not None:
-            p, c = prev[idx, :2], cur[idx, :2]
-            terms = step_terms(p, c, out0[idx], t, collided[idx], arrived[idx], goal_pos, zone)
-            terms["displacement"] = CM * (self.distance(p) - self.distance(c))
-            self.add(idx, terms)
+            p, c, o, hit, got = prev[idx, :2], cur[idx, :2], out0[idx], collided[idx], arrived[idx]
+            self.add(idx, step_terms(p, c, o, t, hit, got, goal_pos, zone, self.distance))
             return
         add_step_terms(
             self._table,

@@ -74,11 +74,14 @@ class PPOSpec:
     """The radar's range (m), where the observation is ``radar``."""
     train_mazes: str | None = None
     """A maze set to train in instead of ``maze``: a new maze from it at every episode."""
+    fitness: str = "paper"
+    """The reward's displacement term: ``paper`` or ``geodesic`` (``fitness.FITNESSES``)."""
 
     @property
     def sensing(self) -> dict[str, Any]:
-        """The simulator's sensing options of this run."""
-        return {"cells": self.cells, "radar_range": self.radar_range}
+        """The env's options of this run: sensing, and the fitness where it is not the paper's."""
+        opts = {"cells": self.cells, "radar_range": self.radar_range}
+        return opts | ({"fitness": self.fitness} if self.fitness != "paper" else {})
 
 
 def _sb3() -> Any:
@@ -251,6 +254,8 @@ def train_ppo(
             )
         if spec.observation not in ("radar", "cells"):
             raise PPOError(f"--observation must be radar or cells, got {spec.observation!r}")
+        if spec.fitness not in ("paper", "geodesic"):
+            raise PPOError(f"--fitness must be paper or geodesic, got {spec.fitness!r}")
         try:
             spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
         except ValueError as e:

@@ -97,3 +97,50 @@ def test_an_evolution_run_with_the_geodesic_fitness_records_and_replays_it(tmp_p
     assert again["reproduces"] and again["fitness"] == r["best_fitness"]
     paper = evolve(RunSpec("zigzag", "neat-nc", 1, 6, seed=3), tmp_path / "p", workers=1)
     assert paper["best_fitness"] != r["best_fitness"]
+
+
+def test_the_envs_reward_with_the_geodesic_fitness() -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    from neatnc_mj.envs import MazeEnv
+    from neatnc_mj.envs.batch import RobotBatch
+    from neatnc_mj.geodesic import field_for
+
+    env = MazeEnv("zigzag", "cells", fitness="geodesic")
+    check_env(env, skip_render_check=True)
+    f = field_for(env.maze)
+    env.reset(seed=1)
+    batch = RobotBatch("zigzag", 1, "cells", fitness="geodesic")
+    batch.seed(0, 1)
+    batch.reset([0])
+    rng = np.random.default_rng(0)
+    moved = 0.0
+    for _ in range(30):
+        a = rng.uniform(-1, 1, 2)
+        before = env.state.pose[0, :2].copy()
+        _, reward, done, _, info = env.step(a)
+        step = batch.step(a[None])
+        want = 100 * (f(before[None]) - f(env.state.pose[:1, :2]))[0]
+        assert info["terms"]["displacement"] == pytest.approx(want, abs=1e-9)
+        assert step.reward[0] == reward  # the vector envs' reward is the same code
+        moved += abs(want)
+        if done:
+            break
+    assert moved > 1.0
+    with pytest.raises(ValueError, match="fitness must be one of paper, geodesic"):
+        MazeEnv("zigzag", fitness="straight")
+
+
+def test_a_ppo_run_with_the_geodesic_reward_records_it_and_renders_its_episode(tmp_path) -> None:
+    pytest.importorskip("stable_baselines3")
+    import json
+
+    from neatnc_mj.cli_render import load_run, winner_trace
+    from neatnc_mj.ppo import PPOSpec, train_ppo
+
+    spec = PPOSpec("dynamic", steps=256, seed=2, n_steps=128, batch_size=64, envs=2,
+                   fitness="geodesic")  # fmt: skip
+    train_ppo(spec, tmp_path / "p")
+    assert json.loads((tmp_path / "p" / "run.json").read_text())["spec"]["fitness"] == "geodesic"
+    info = load_run(tmp_path / "p")
+    winner_trace(info)  # re-scores the stored episode with the same reward, or raises

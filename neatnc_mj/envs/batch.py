@@ -55,6 +55,7 @@ class RobotBatch:
         max_episode_steps: int = fit.EPISODE_STEPS,
         cells: str = DEFAULT_CELLS,
         radar_range: float = RADAR_RANGE,
+        fitness: str = "paper",
     ) -> None:
         if observation not in ("radar", "cells"):
             raise ValueError(f"observation must be 'radar' or 'cells', got {observation!r}")
@@ -74,6 +75,7 @@ class RobotBatch:
         self.returns = np.zeros(n)
         self.state: State | None = None
         self._goal = np.asarray(self.maze.goal)
+        self._distance = fit.distance_for(self.maze, fitness)
         self._n_movers = len(self.maze.movers)
 
     def seed(self, i: int, seed: int | None) -> None:
@@ -113,6 +115,7 @@ class RobotBatch:
             s.arrived,
             self._goal,
             self.maze.see_zone,
+            self._distance,
         )
         reward = np.zeros(self.n)
         for k in fit.TERMS:  # summed in MazeEnv's order, so the floats are the same

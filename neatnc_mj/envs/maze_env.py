@@ -48,6 +48,7 @@ class MazeEnv(gym.Env):
         sense: tuple[str, ...] | None = None,
         cells: str = DEFAULT_CELLS,
         radar_range: float = RADAR_RANGE,
+        fitness: str = "paper",
     ) -> None:
         if observation not in ("radar", "cells"):
             raise ValueError(f"observation must be 'radar' or 'cells', got {observation!r}")
@@ -71,6 +72,8 @@ class MazeEnv(gym.Env):
         )
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self._goal = np.asarray(self.maze.goal)
+        self.fitness = fitness
+        self._distance = fit.distance_for(self.maze, fitness)
         self._state: State | None = None
         self._phases = np.zeros(len(self.maze.movers))
         self._t = 0
@@ -84,6 +87,7 @@ class MazeEnv(gym.Env):
         self.maze = maze
         self.sim = Simulator(maze, 1, **self._sim_opts)
         self._goal = np.asarray(maze.goal)
+        self._distance = fit.distance_for(maze, self.fitness)
         self._state = None
         if self._renderer is not None:
             self._renderer.close()
@@ -150,6 +154,7 @@ class MazeEnv(gym.Env):
             s.arrived,
             self._goal,
             self.maze.see_zone,
+            self._distance,
         )
         named = {k: float(v[0]) for k, v in terms.items()}
         reward = sum(named.values())

@@ -36,8 +36,11 @@ class MazeVecEnv(VecEnv):
         max_episode_steps: int = MAX_EPISODE_STEPS,
         cells: str = DEFAULT_CELLS,
         radar_range: float = RADAR_RANGE,
+        fitness: str = "paper",
     ) -> None:
-        self.batch = RobotBatch(maze, n_envs, observation, max_episode_steps, cells, radar_range)
+        self.batch = RobotBatch(
+            maze, n_envs, observation, max_episode_steps, cells, radar_range, fitness
+        )
         self.maze, self.observation = self.batch.maze, observation
         self.max_episode_steps = max_episode_steps
         self.sim = self.batch.sim

@@ -46,10 +46,13 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         camera: str = "top",
         cells: str = DEFAULT_CELLS,
         radar_range: float = RADAR_RANGE,
+        fitness: str = "paper",
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.batch = RobotBatch(maze, num_envs, observation, max_episode_steps, cells, radar_range)
+        self.batch = RobotBatch(
+            maze, num_envs, observation, max_episode_steps, cells, radar_range, fitness
+        )
         self.maze = self.batch.maze
         self.num_envs = num_envs
         self.render_mode = render_mode
