@@ -220,6 +220,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except OSError as e:
         if e.errno not in _DISK_ERRORS:
+            if _TERMINATED:
+                print(f"neatnc {args.command}: interrupted", file=sys.stderr)
+                return 130
             raise
         where = f" {e.filename}" if e.filename else ""
         print(
@@ -229,6 +232,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
+    except Exception:
+        if _TERMINATED:  # a kill inside an import or a C extension turns into another error
+            print(f"neatnc {args.command}: interrupted", file=sys.stderr)
+            return 130
+        raise
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
@@ -240,7 +248,13 @@ def _warning_line(message, category, filename, lineno, line=None) -> str:  # noq
     return f"neatnc: warning: {message}\n"
 
 
+_TERMINATED = False
+"""Whether SIGTERM arrived: whatever it interrupted, the command ends as interrupted."""
+
+
 def _terminate(signum: int, frame: object) -> None:
+    global _TERMINATED
+    _TERMINATED = True
     raise KeyboardInterrupt
 
 

@@ -91,6 +91,10 @@ def main() -> None:
     p.add_argument("dst", type=Path, help="where the copy goes (created or updated)")
     p.add_argument("--models", choices=("all", "best"), default="all", help="PPO models to keep")
     args = p.parse_args()
+    import neatnc_mj.io  # noqa: F401  (imported before a kill can land inside an import)
+    import neatnc_mj.ppo  # noqa: F401
+    import neatnc_mj.report  # noqa: F401
+
     signal.signal(signal.SIGTERM, _terminate)  # `kill` ends it as Ctrl-C: no temporary files
     try:
         n, size = export(args.src, args.dst, args.models)
