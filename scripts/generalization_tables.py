@@ -26,6 +26,7 @@ LABELS["ppo-cells"] = "PPO (cells)"
 LABELS["neat-nc-g30"] = "NEAT-NC (cells), 30 generations"
 LABELS["neat-nc-geo"] = "NEAT-NC (cells), geodesic fitness"
 LABELS["neat-nc-geo-k6"] = "NEAT-NC (cells), geodesic fitness, 6 mazes per generation"
+LABELS["neat-nc-geo-p100"] = "NEAT-NC (cells), geodesic fitness, population 100"
 PAPER = {"smaze": "the S maze", "dynamic": "the dynamic maze", "zigzag": "the zigzag"}
 
 
