@@ -309,8 +309,8 @@ def version_changes(recorded: Any) -> list[str]:
 
 
 def version_note(run: str | Path) -> str:
-    """`` (made with mujoco 4.0.1, this is 4.1.0; ...)`` where the run's recorded versions differ
-    from the installed ones (they can round a run otherwise), else ``""``."""
+    """`` (versions differ from the run's: mujoco 4.0.1 -> 4.1.0, ...)`` where the run's recorded
+    versions differ from the installed ones (they can round a run otherwise), else ``""``."""
     try:
         recorded = json.loads((Path(run) / "run.json").read_text()).get("versions")
     except (OSError, ValueError, AttributeError):

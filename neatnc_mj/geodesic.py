@@ -62,20 +62,16 @@ class GeodesicField:
         g = growth
         self.boxes = np.array([(b.x0 - g, b.y0 - g, b.x1 + g, b.y1 + g) for b in maze.walls])
         goal = np.asarray(maze.goal, dtype=np.float64)
-        corners = [
-            (x + sx * _NUDGE, y + sy * _NUDGE)
-            for x0, y0, x1, y1 in self.boxes
-            for (x, sx) in ((x0, -1), (x1, 1))
-            for (y, sy) in ((y0, -1), (y1, 1))
-        ]
         corners = np.array(
             [
-                c
-                for c in corners
-                if 0 < c[0] < w and 0 < c[1] < h and not self._in_wall(np.array([c]))[0]
+                (x + sx * _NUDGE, y + sy * _NUDGE)
+                for x0, y0, x1, y1 in self.boxes
+                for (x, sx) in ((x0, -1), (x1, 1))
+                for (y, sy) in ((y0, -1), (y1, 1))
             ]
-        )
-        self.corners = corners.reshape(-1, 2)
+        ).reshape(-1, 2)
+        inside = (corners > 0).all(1) & (corners[:, 0] < w) & (corners[:, 1] < h)
+        self.corners = corners[inside & ~self._in_wall(corners)]
         self.corner_dist = self._dijkstra(goal)
         xs = np.arange(0.0, w + resolution / 2, resolution)
         ys = np.arange(0.0, h + resolution / 2, resolution)

@@ -25,6 +25,7 @@ import numpy as np
 from neatnc_mj.border import DEFAULT_CELLS, check_sensing
 from neatnc_mj.episode import Trace
 from neatnc_mj.errors import NeatncError
+from neatnc_mj.fitness import FITNESSES
 from neatnc_mj.io import (
     UntrustedFile,
     atomic_path,
@@ -254,8 +255,8 @@ def train_ppo(
             )
         if spec.observation not in ("radar", "cells"):
             raise PPOError(f"--observation must be radar or cells, got {spec.observation!r}")
-        if spec.fitness not in ("paper", "geodesic"):
-            raise PPOError(f"--fitness must be paper or geodesic, got {spec.fitness!r}")
+        if spec.fitness not in FITNESSES:
+            raise PPOError(f"--fitness must be one of {', '.join(FITNESSES)}, got {spec.fitness!r}")
         try:
             spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
         except ValueError as e:
