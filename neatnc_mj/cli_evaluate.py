@@ -7,17 +7,19 @@ import argparse
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
     from neatnc_mj.cli import UserError, check_out_file
-    from neatnc_mj.cli_render import load_run
     from neatnc_mj.evaluate import evaluate_run, refuse_training, training_mazes
     from neatnc_mj.io import write_json
     from neatnc_mj.mazegen import maze_set
+    from neatnc_mj.runfolder import controller_info, load_run
 
     out = check_out_file(args.out, (".json",), "--out")  # before anything runs
     if args.png is not None:
         check_out_file(args.png, (".png",), "--png")
     if args.phases < 1:
         raise UserError(f"--phases must be at least 1, got {args.phases}")
-    info = load_run(args.run)
+    if (args.run is None) == (args.algo is None):
+        raise UserError("give a run folder or --algo NAME of a classical controller (one of them)")
+    info = load_run(args.run) if args.run is not None else controller_info(args.algo, args.cells)
     mazes = maze_set(args.mazes)
     refuse_training(mazes, training_mazes(info.path, info.spec))
     total = len(mazes) * args.phases
@@ -41,6 +43,7 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     paths = rec.pop("_paths", None)
     write_json(out, rec)
     o = rec["overall"]
+    of = f" of {info.path}" if info.path is not None else ""
     lo, hi = o["ci95"]
     path = f"{o['mean_path_success']:.0f} cm" if o["mean_path_success"] is not None else "-"
     if len(mazes) <= 30:
@@ -51,7 +54,7 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
                 f"{m['mean_fitness']:8.0f}  path {mp}"
             )
     print(
-        f"overall   {info.spec['algo']} of {info.path}: success {o['successes']}/{o['episodes']} "
+        f"overall   {info.spec['algo']}{of}: success {o['successes']}/{o['episodes']} "
         f"= {o['success_rate']:.0%} (95% CI {lo:.0%}-{hi:.0%}) in {len(mazes)} held-out mazes x "
         f"{args.phases} mover draws; mean fitness {o['mean_fitness']:.0f}; mean path of the "
         f"successful episodes {path}"
@@ -72,13 +75,25 @@ def register(sub: argparse._SubParsersAction) -> None:
     s = sub.add_parser(
         "evaluate",
         help="a run's winner in held-out mazes: success rates and maps",
-        description="Drive a finished run's winner (evolution or PPO) in every maze of a set, "
+        description="Drive a finished run's winner (evolution, PPO or a classical run), or a "
+        "classical controller (--algo), in every maze of a set, "
         "--phases mover draws each (episode p of every maze draws the phases that "
         "MazeEnv.reset(seed=SEED + p) draws), and write per maze and overall the success rate "
-        "(overall with an exact 95%% interval), the mean fitness and the mean path of the "
+        "(overall with an exact 95% interval), the mean fitness and the mean path of the "
         "successful episodes. Mazes the run trained in are refused.",
     )
-    s.add_argument("run", help="finished run folder (evolution or PPO)")
+    from neatnc_mj.algorithms import names
+
+    s.add_argument("run", nargs="?", help="finished run folder (evolution, PPO or classical)")
+    s.add_argument(
+        "--algo",
+        choices=names("classical"),
+        help="instead of a run: a classical controller, which needs no training",
+    )
+    s.add_argument(
+        "--cells",
+        help="the border-cell model the controller reads (with --algo; default spine)",
+    )
     s.add_argument(
         "--mazes",
         required=True,

@@ -149,6 +149,8 @@ def cmd_report(args: argparse.Namespace) -> None:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from neatnc_mj.algorithms import names
+
     s = sub.add_parser(
         "experiment",
         help="run the paper's grid of runs (algorithms x mazes x seeds), resumable",
@@ -162,7 +164,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="comma-separated mazes: names, files, random@SEED, random:N@SEED",
     )
     s.add_argument(
-        "--algos", default="neat-nc,neat,ppo", help="comma-separated: neat-nc, neat, ppo"
+        "--algos",
+        default="neat-nc,neat,ppo",
+        help=f"comma-separated, of {', '.join(names())} (the classical controllers "
+        "wall-follower and bug2 are not trained: one episode per seed)",
     )
     s.add_argument("--runs", type=int, default=30, help="seeds per algorithm and maze (30)")
     s.add_argument("--first-seed", type=int, default=0, help="first seed (default 0)")

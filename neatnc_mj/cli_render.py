@@ -13,13 +13,14 @@ import json
 import sys
 import warnings
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from neatnc_mj import algorithms
 from neatnc_mj.cli import UserError, add_trust_arg
+from neatnc_mj.runfolder import RunInfo, load_run
 
 if TYPE_CHECKING:  # the command line starts without importing mujoco
     from neatnc_mj.episode import Trace
@@ -30,72 +31,6 @@ FITNESS_TOL = 1e-6
 POLICY_RTOL = 1e-7
 """The same for a PPO policy, relative: its float32 network goes through torch's CPU kernels,
 which round in other ways on other CPUs (1e-8 relative seen between two x86-64 machines)."""
-
-
-@dataclass
-class RunInfo:
-    """What a render needs of a run folder."""
-
-    path: Path
-    spec: dict[str, Any]
-    maze: Maze
-    winner: dict[str, Any]
-
-
-def load_run(run: str | Path) -> RunInfo:
-    """Read a finished run (run.json, maze.json and winner.json, or a PPO run's model), or raise
-    ``UserError``. Nothing of a run folder is unpickled: its winner comes from its JSON export."""
-    from neatnc_mj.evolve import ALGOS, EvolveError, load_winner
-    from neatnc_mj.maze import maze_from_dict
-
-    p = Path(run)
-    if not p.is_dir():
-        raise UserError(f"run folder {p} does not exist")
-    if not (p / "run.json").is_file():
-        raise UserError(f"{p} is not a run folder (no run.json)")
-    try:
-        stored = json.loads((p / "run.json").read_text())
-        spec = {"cells": "rays", "radar_range": 1.0, **stored["spec"]}  # older runs: the fan
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise UserError(f"{p}/run.json cannot be read: {e}") from None
-    algo = stored.get("algo", spec.get("algo"))
-    if algo == "ppo":
-        return _load_ppo_run(p, spec)
-    if algo not in ALGOS:
-        raise UserError(
-            f"{p}: rendering runs of algorithm {algo!r} is not supported yet (only "
-            f"{', '.join(ALGOS)}); a backend that yields a Trace can use neatnc_mj.render"
-        )
-    spec["algo"] = algo
-    needed = ("maze.json", "config.ini", "winner.json", "stats.json")
-    missing = [n for n in needed if not (p / n).is_file()]
-    if missing:
-        raise UserError(f"{p} is not a finished run (missing {', '.join(missing)})")
-    try:
-        winner = load_winner(p)
-    except EvolveError as e:
-        raise UserError(str(e)) from None
-    maze = maze_from_dict(json.loads((p / "maze.json").read_text()), str(p / "maze.json"))
-    if "mazes" in winner:  # a multi-maze run: its first maze is the one a single view shows
-        maze = winner["mazes"][0]
-    return RunInfo(p, spec, maze, winner)
-
-
-def _load_ppo_run(p: Path, spec: dict[str, Any]) -> RunInfo:
-    from neatnc_mj.maze import maze_from_dict
-
-    missing = [n for n in ("maze.json", "model.zip", "final_episode.json") if not (p / n).is_file()]
-    if missing:
-        raise UserError(f"{p} is not a finished PPO run (missing {', '.join(missing)})")
-    try:
-        maze = maze_from_dict(json.loads((p / "maze.json").read_text()), str(p / "maze.json"))
-        final = json.loads((p / "final_episode.json").read_text())
-    except (OSError, ValueError) as e:
-        raise UserError(f"{p}: cannot read the run's files: {e}") from None
-    fit = final.get("fitness") if isinstance(final, dict) else None
-    if isinstance(fit, bool) or not isinstance(fit, (int, float)):
-        raise UserError(f"{p}/final_episode.json does not say the episode's fitness")
-    return RunInfo(p, {**spec, "algo": "ppo"}, maze, {"fitness": final["fitness"]})
 
 
 def _sensing(spec: dict[str, Any]) -> dict[str, Any]:
@@ -130,6 +65,19 @@ def winner_trace(info: RunInfo, strict: bool = True) -> Trace:
     w = info.winner
     if "mazes" in w:  # a multi-maze run: its episode in the first of its mazes
         return multi_traces(info, strict)[0]
+    if algorithms.get(algo).family == "classical":
+        from neatnc_mj.baseline import drive
+
+        res = drive(algo, info.maze, int(info.spec["seed"]), record=True, **_options(info.spec))
+        got, want = float(res.fitness[0]), float(w["fitness"])
+        if not abs(got - want) <= FITNESS_TOL:
+            _mismatch(
+                f"{info.path}: the controller now scores {got!r}, the run stored {want!r}; the "
+                "code changed, so a video would not show the scored episode",
+                strict,
+                info.path,
+            )
+        return res.traces[0]
     if algo == "ppo":
         from neatnc_mj.ppo import load_model, run_policy
 
@@ -174,7 +122,7 @@ def population_traces(info: RunInfo, trust: bool = False) -> list[Trace]:
     from neatnc_mj.io import UntrustedFile, read_signed_pickle
 
     algo = info.spec["algo"]
-    if algo == "ppo":
+    if algorithms.get(algo).family != "neat":  # one policy, no population
         return []
     ck, st = info.path / "checkpoint.pkl", info.path / "stats.json"
     if not ck.is_file() or not st.is_file():

@@ -21,8 +21,13 @@ from neatnc_mj.maze import Maze, MazeError, maze_from_dict
 from neatnc_mj.mazegen import maze_set, same_maze
 
 
-def training_mazes(run: Path, spec: dict[str, Any]) -> list[Maze]:
-    """The mazes a run trained in: its training set (``mazes.json``), or its one maze."""
+def training_mazes(run: Path | None, spec: dict[str, Any]) -> list[Maze]:
+    """The mazes a run trained in: its training set (``mazes.json``), or its one maze (none for
+    a classical controller, which is not trained)."""
+    from neatnc_mj import algorithms
+
+    if run is None or algorithms.get(spec["algo"]).family == "classical":
+        return []
     if spec.get("train_mazes"):
         if (run / "mazes.json").is_file():
             data = json.loads((run / "mazes.json").read_text())
@@ -75,18 +80,22 @@ def evaluate_run(
     on_episode: Callable[[], None] | None = None,
     keep_paths: bool = False,
 ) -> dict[str, Any]:
-    """The evaluation record of a loaded run (``cli_render.RunInfo``) in ``mazes``."""
+    """The evaluation record of a loaded run (``runfolder.RunInfo``) in ``mazes``."""
     from neatnc_mj.episode import Trace
     from neatnc_mj.evolve import evaluate_nets
 
     if phases < 1:
         raise MazeError(f"--phases must be at least 1, got {phases}")
+    from neatnc_mj import algorithms
+
     spec, algo = info.spec, info.spec["algo"]
+    family = algorithms.get(algo).family
     sensing = {"cells": spec["cells"], "radar_range": float(spec["radar_range"])}
     if spec.get("fitness", "paper") != "paper":
         sensing["fitness"] = spec["fitness"]
+    options = {**sensing, "motion": spec.get("motion", "physics")}
     model = None
-    if algo == "ppo":
+    if family == "ppo":
         from neatnc_mj.ppo import load_model
 
         model = load_model(info.path)
@@ -101,9 +110,14 @@ def evaluate_run(
                 trace = Trace() if keep_paths else None
                 ep = run_policy(model, maze, spec["observation"], s, trace, sensing=sensing)
                 poses = trace.poses if trace is not None else []
+            elif family == "classical":
+                from neatnc_mj.baseline import drive
+
+                res = drive(algo, maze, s, record=keep_paths, **options)
+                ep = res.summary(0)
+                poses = res.traces[0].poses if keep_paths else []
             else:
                 net = copy.deepcopy(info.winner["net"])
-                options = {**sensing, "motion": spec.get("motion", "physics")}
                 rec = (0,) if keep_paths else ()
                 res = evaluate_nets(maze, algo, [net], episode_phases(maze, s), rec, options)
                 ep = res.summary(0)
@@ -119,7 +133,7 @@ def evaluate_run(
     overall = summarize(everything)
     overall["ci95"] = list(success_interval(overall["successes"], overall["episodes"]))
     record = {
-        "run": str(info.path),
+        "run": str(info.path) if info.path is not None else algo,
         "algo": algo,
         "mazes": len(mazes),
         "phases": phases,

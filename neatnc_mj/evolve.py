@@ -27,7 +27,7 @@ import mujoco
 import neat
 import numpy as np
 
-from neatnc_mj import __version__
+from neatnc_mj import __version__, algorithms
 from neatnc_mj.border import DEFAULT_CELLS, check_sensing
 from neatnc_mj.episode import EpisodeResult, evaluate
 from neatnc_mj.errors import NeatncError
@@ -51,19 +51,8 @@ class EvolveError(NeatncError, ValueError):
     """A bad evolution request: unknown algorithm, bad config, an out folder in use."""
 
 
-@dataclass(frozen=True)
-class Algo:
-    """What an algorithm evolves: its shipped config and what its networks see."""
-
-    config: str
-    observation: str
-    n_inputs: int
-
-
-ALGOS = {
-    "neat-nc": Algo("neat-nc.ini", "cells", 21),
-    "neat": Algo("neat.ini", "radar", 8),
-}
+ALGOS = {n: algorithms.REGISTRY[n] for n in algorithms.names("neat")}
+"""The evolved algorithms (the ``neat`` family of ``neatnc_mj.algorithms``)."""
 
 
 def default_config_path(algo: str) -> Path:
@@ -71,10 +60,9 @@ def default_config_path(algo: str) -> Path:
     return Path(str(resources.files("neatnc_mj") / "configs" / check_algo(algo).config))
 
 
-def check_algo(algo: str) -> Algo:
-    if algo not in ALGOS:
-        raise EvolveError(f"unknown algorithm {algo!r}: choose one of {', '.join(ALGOS)}")
-    return ALGOS[algo]
+def check_algo(algo: str) -> algorithms.Algorithm:
+    """The registry entry of an evolved algorithm, or a one-line ``AlgorithmError``."""
+    return algorithms.get(algo, ("neat",), "evolved algorithm")
 
 
 def load_config(algo: str, path: str | Path | None = None, pop: int | None = None) -> neat.Config:

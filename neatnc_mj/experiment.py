@@ -28,13 +28,14 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
+from neatnc_mj import algorithms
 from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.errors import NeatncError
 from neatnc_mj.io import write_atomic, write_json
 from neatnc_mj.maze import resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
 
-ALGO_NAMES = ("neat-nc", "neat", "ppo")
+ALGO_NAMES = algorithms.names()
 BACKENDS = ("local", "ray")
 CSV_FIELDS = (
     "key",
@@ -75,10 +76,13 @@ class Budget:
 
     def of(self, algo: str) -> dict[str, Any]:
         """The part of the budget that ``algo`` uses (its sensing model included)."""
-        if algo == "ppo":
+        a = algorithms.get(algo)
+        if a.family == "ppo":
             return {"steps": self.steps, "envs": self.envs, "radar_range": self.radar_range}
-        out: dict[str, Any] = {"generations": self.generations, "pop": self.pop}
-        if algo == "neat":
+        out: dict[str, Any] = {}
+        if a.family == "neat":
+            out |= {"generations": self.generations, "pop": self.pop}
+        if a.observation == "radar":
             out["radar_range"] = self.radar_range
         else:
             out["cells"] = self.cells
@@ -139,10 +143,7 @@ def plan(
     if not algos or not mazes:
         raise ExperimentError("give at least one algorithm (--algos) and one maze (--mazes)")
     for algo in algos:
-        if algo not in ALGO_NAMES:
-            raise ExperimentError(
-                f"unknown algorithm {algo!r} in --algos: choose from {', '.join(ALGO_NAMES)}"
-            )
+        algorithms.get(algo)  # AlgorithmError names the choices
     labels: dict[str, str] = {}
     for maze in mazes:
         resolve_maze(maze)  # MazeError names the problem
@@ -167,7 +168,14 @@ def run_job(job: Job, root: str) -> dict[str, Any]:
     """Run (or resume) one job in ``root/runs/KEY`` and return its row. Runs in a worker."""
     folder = Path(root) / "runs" / job.key
     tb = str(Path(job.tensorboard) / job.key) if job.tensorboard else None
-    if job.algo == "ppo":
+    family = algorithms.get(job.algo).family
+    if family == "classical":  # no training: one episode, its folder written afresh
+        from neatnc_mj.baseline import run_classical
+
+        shutil.rmtree(folder, ignore_errors=True)
+        b = job.budget
+        result = run_classical(job.algo, job.maze, job.seed, folder, cells=b.cells, motion=b.motion)
+    elif family == "ppo":
         from neatnc_mj.ppo import PPOSpec, train_ppo
 
         if (folder / "run.json").is_file():

@@ -18,6 +18,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from neatnc_mj import algorithms
 from neatnc_mj import stats as st
 from neatnc_mj.errors import NeatncError
 from neatnc_mj.io import write_atomic
@@ -26,7 +27,7 @@ from neatnc_mj.plots import convergence_plot
 MAZE_NUMBER = {"smaze": 1, "dynamic": 2, "zigzag": 3}
 """The paper's maze numbers (maze 1 = S-maze, 2 = dynamic, 3 = zigzag)."""
 
-ALGO_LABELS = {"neat-nc": "NEAT-NC", "neat": "NEAT", "ppo": "PPO"}
+ALGO_LABELS = {n: a.label for n, a in algorithms.REGISTRY.items()}
 
 
 class PaperRow(NamedTuple):

@@ -17,8 +17,10 @@ import numpy as np
 import pandas as pd
 from scipy import stats as ss
 
-ALGO_ORDER = ("neat-nc", "neat", "ppo")
-"""The paper's algorithms in its tables' order; other names follow, sorted."""
+from neatnc_mj import algorithms
+
+ALGO_ORDER = algorithms.names()
+"""The registry's algorithms in its order (the paper's three first); other names follow, sorted."""
 
 
 def sort_algos(names: Iterable[str]) -> list[str]:

@@ -122,7 +122,8 @@ def view(
         raise UserError(f"--speed must be > 0, got {speed}")
     if not has_display():
         raise _no_display(run)
-    from neatnc_mj.cli_render import load_run, winner_trace
+    from neatnc_mj.cli_render import winner_trace
+    from neatnc_mj.runfolder import load_run
     from neatnc_mj.sim import settled_state
     from neatnc_mj.world import GROUP_MARKER, MOVER_HEIGHT, build_model
 
@@ -182,8 +183,15 @@ def _replay(viewer, m, d, trace, keys: _Keys, speed: float, loop: bool, end) -> 
 
 
 def _policy(info: Any) -> Any:
-    """obs -> (angular, linear) for the run's winner (a NEAT network or a PPO policy)."""
-    if info.spec["algo"] == "ppo":
+    """obs -> (angular, linear) for the run's winner (a NEAT network, a PPO policy or a
+    classical controller)."""
+    from neatnc_mj import algorithms
+
+    algo = algorithms.get(info.spec["algo"])
+    if algo.family == "classical":
+        ctrl = algo.make_controller()
+        return lambda obs: np.asarray(ctrl.activate(obs.tolist()), dtype=np.float64)
+    if algo.family == "ppo":
         from neatnc_mj.ppo import load_model, predict_actions
 
         model = load_model(info.path)
@@ -216,12 +224,12 @@ def _observe(sim: Any, d: mujoco.MjData, observation: str) -> tuple[np.ndarray, 
 
 
 def _live(viewer, m, d, info: Any, keys: _Keys, speed: float, end) -> None:
-    from neatnc_mj.evolve import ALGOS
+    from neatnc_mj import algorithms
     from neatnc_mj.robot import commands, wheel_speeds
     from neatnc_mj.sim import Simulator
     from neatnc_mj.world import ROBOT_PREFIX
 
-    observation = info.spec.get("observation") or ALGOS[info.spec["algo"]].observation
+    observation = info.spec.get("observation") or algorithms.get(info.spec["algo"]).observation
     sim = Simulator(info.maze, 1, cells=info.spec["cells"], radar_range=info.spec["radar_range"])
     sim.reset(seed=int(info.spec["seed"]))
     act = _policy(info)

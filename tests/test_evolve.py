@@ -110,7 +110,7 @@ def test_bad_inputs_get_one_clear_line(tmp_path: Path, capsys: pytest.CaptureFix
     code, msg = run_cli(["evolve", "--maze", "moon", "--out", out], capsys)
     assert code == 2 and "unknown maze 'moon'" in msg
     code, msg = run_cli(["evolve", "--algo", "ppo", "--out", out], capsys)
-    assert code == 2 and "unknown algorithm 'ppo'" in msg
+    assert code == 2 and "'ppo' does not work here (neatnc train-ppo is its way)" in msg
     bad = tmp_path / "bad.ini"
     bad.write_text("[NEAT]\npop_size = lots\n")
     code, msg = run_cli(["evolve", "--config", str(bad), "--out", out], capsys)

@@ -1,0 +1,114 @@
+"""Classical controllers in physics: one episode, and the run folder a sweep and a render read.
+
+A classical algorithm (``neatnc_mj.algorithms``, family ``classical``) needs no training, so its
+"run" in a maze is one episode: the controller drives the robot with the mover phases that
+``MazeEnv.reset(seed=seed)`` draws (``evaluate.episode_phases``), the paper's fitness and the
+sensing options of the run. The folder holds ``run.json``, ``maze.json`` and ``result.json``
+with the fields an evolution run's have, so ``report``, ``evaluate``, ``render`` and ``view``
+read it the same way.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from neatnc_mj import algorithms
+from neatnc_mj.border import DEFAULT_CELLS, check_sensing
+from neatnc_mj.episode import EpisodeResult, evaluate
+from neatnc_mj.errors import NeatncError
+from neatnc_mj.evaluate import episode_phases
+from neatnc_mj.fitness import FITNESSES
+from neatnc_mj.io import write_json
+from neatnc_mj.maze import Maze, resolve_maze
+from neatnc_mj.robot import RADAR_RANGE
+from neatnc_mj.sim import MOTIONS
+
+
+class BaselineError(NeatncError, ValueError):
+    """A bad request for a classical controller's run (sensing, motion or fitness option)."""
+
+
+def drive(
+    algo: str,
+    maze: Maze,
+    seed: int,
+    *,
+    record: bool = False,
+    cells: str = DEFAULT_CELLS,
+    radar_range: float = RADAR_RANGE,
+    motion: str = "physics",
+    fitness: str = "paper",
+) -> EpisodeResult:
+    """One episode of the classical controller ``algo`` in ``maze``, movers drawn from ``seed``
+    (its trace kept with ``record``)."""
+    a = algorithms.get(algo, ("classical",), "classical controller")
+    return evaluate(
+        maze,
+        [a.make_controller()],
+        a.observation,
+        episode_phases(maze, seed),
+        record=(0,) if record else (),
+        cells=cells,
+        radar_range=radar_range,
+        motion=motion,
+        fitness=fitness,
+    )
+
+
+def run_classical(
+    algo: str,
+    maze_name: str,
+    seed: int,
+    out: str | Path,
+    *,
+    cells: str = DEFAULT_CELLS,
+    motion: str = "physics",
+    fitness: str = "paper",
+) -> dict[str, Any]:
+    """Drive ``algo`` once in ``maze_name`` and write its run folder ``out``; its result."""
+    from neatnc_mj.evolve import versions
+
+    algorithms.get(algo, ("classical",), "classical controller")
+    try:
+        cells = check_sensing(cells, RADAR_RANGE)
+    except ValueError as e:
+        raise BaselineError(str(e)) from None
+    if motion not in MOTIONS:
+        raise BaselineError(f"unknown motion {motion!r}: choose one of {', '.join(MOTIONS)}")
+    if fitness not in FITNESSES:
+        raise BaselineError(f"unknown fitness {fitness!r}: choose one of {', '.join(FITNESSES)}")
+    maze = resolve_maze(maze_name)
+    spec = {
+        "maze": maze_name,
+        "algo": algo,
+        "seed": seed,
+        "cells": cells,
+        "radar_range": RADAR_RANGE,
+        "motion": motion,
+        **({"fitness": fitness} if fitness != "paper" else {}),
+    }
+    t0 = time.perf_counter()
+    res = drive(algo, maze, seed, cells=cells, motion=motion, fitness=fitness)
+    ep = res.summary(0)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "run.json", {"algo": algo, "spec": spec, "versions": versions()})
+    write_json(out / "maze.json", maze.to_dict())
+    keys = ("fitness", "path_length", "success", "collided", "steps")
+    result = {
+        **spec,
+        "best_fitness": ep["fitness"],
+        "path_length": ep["path_length"],
+        "success": ep["success"],
+        "winner": {k: ep[k] for k in keys},
+        "final_best": {k: ep[k] for k in keys},  # its one episode is also its last
+        "terms": ep["terms"],
+        "wall_time_s": time.perf_counter() - t0,
+        "generations": None,
+        "agent_steps": res.agent_steps,
+        "versions": versions(),
+    }
+    write_json(out / "result.json", result)  # last: a folder with it is finished
+    return result
