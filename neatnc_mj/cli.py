@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import os
 import signal
 import sys
 import threading
@@ -218,6 +219,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"neatnc {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `neatnc ... | head`: the reader left, as every Unix tool ends
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes stdout
+        return 141
     except OSError as e:
         if e.errno not in _DISK_ERRORS:
             if _TERMINATED:

@@ -19,12 +19,22 @@ from neatnc_mj.cli import (
 
 def _summary(result: dict[str, Any], out: Path) -> str:
     ok = "reached the goal" if result["success"] else "did not reach the goal"
+    v = result.get("winner_validation")
+    picked = (
+        [
+            f"validated winner picked on {result['validation_mazes']}: mean fitness "
+            f"{v['fitness']:.1f}, arrived in {v['success_rate']:.0%} of the validation mazes"
+        ]
+        if v
+        else []
+    )
     return "\n".join(
         [
             f"run       {out}",
             f"task      {result['algo']} on {result['maze']}, seed {result['seed']}, "
             f"pop {result['pop']}, {result['generations']} generation(s)",
             f"best      fitness {result['best_fitness']:.1f} (paper units)",
+            *picked,
             f"final     best agent {ok}, path {result['path_length']:.0f} cm",
             f"cost      {result['agent_steps']:,} agent-steps in {result['wall_time_s']:.1f} s "
             f"({result['agent_steps'] / max(result['wall_time_s'], 1e-9):,.0f} agent-steps/s)",
@@ -54,6 +64,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
             train_mazes=args.train_mazes,
             mazes_per_generation=args.mazes_per_generation,
             fitness=args.fitness,
+            validation_mazes=args.validation_mazes,
         )
         name = "multi" if args.train_mazes else Path(str(args.maze)).stem
         out = Path(args.out or f"runs/{args.algo}-{name}-s{args.seed}")
@@ -150,6 +161,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="K",
         help="with --train-mazes: every generation each genome drives the same K mazes drawn "
         "from the set, its fitness the mean of its K episodes (default 1)",
+    )
+    s.add_argument(
+        "--validation-mazes",
+        metavar="SET",
+        help="a maze set (none of the training mazes) that picks the winner: every generation "
+        "its 5 best genomes drive in each of these mazes (one fixed mover draw), and the winner "
+        "is the best there over the run (e.g. random:20@500:movers=1)",
     )
     s.add_argument("--algo", default="neat-nc", help="neat-nc (cells, recurrent) or neat (radar)")
     s.add_argument("--generations", type=int, default=10, help="generation budget (default 10)")

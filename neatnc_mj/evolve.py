@@ -259,12 +259,27 @@ class RunSpec:
     mazes_per_generation: int = 1
     fitness: str = "paper"
     """``paper`` or ``geodesic`` (``neatnc_mj.fitness.FITNESSES``)."""
+    validation_mazes: str | None = None
+    """A maze set that picks the winner: every generation its ``VALIDATE_TOP`` best genomes drive
+    in each of these mazes (one fixed mover draw each), and the winner is the genome with the
+    best mean fitness there over the run, not the luckiest on its own training draw."""
 
     @property
     def options(self) -> dict[str, Any]:
         """The episode's options of this run (simulator and fitness)."""
         opts = {"cells": self.cells, "radar_range": self.radar_range, "motion": self.motion}
         return opts | ({"fitness": self.fitness} if self.fitness != "paper" else {})
+
+
+VALIDATE_TOP = 5
+"""Genomes of each generation (its best on the training draw) that drive in the validation set."""
+
+
+def validation_episodes(mazes: Sequence[Maze]) -> list[tuple[Maze, np.ndarray]]:
+    """The fixed validation episodes: each maze once, movers as ``MazeEnv.reset(seed=0)``."""
+    from neatnc_mj.evaluate import episode_phases
+
+    return [(m, episode_phases(m, 0)) for m in mazes]
 
 
 def spec_from_json(stored: dict[str, Any]) -> RunSpec:
@@ -309,7 +324,7 @@ def version_note(run: str | Path) -> str:
 
 def _run_files(out: Path) -> dict[str, Path]:
     names = ("run.json", "maze.json", "config.ini", "checkpoint.pkl", "stats.json", "result.json")
-    names += ("mazes.json",)
+    names += ("mazes.json", "validation.json")
     return {n: out / n for n in names}
 
 
@@ -400,6 +415,17 @@ def _evolve(
             raise EvolveError("--mazes-per-generation needs --train-mazes")
         else:
             maze = resolve_maze(spec.maze)
+        val = None
+        if spec.validation_mazes:
+            from neatnc_mj.mazegen import maze_set, same_maze
+
+            val = maze_set(spec.validation_mazes)
+            seen = [v.name for v in val if any(same_maze(v, t) for t in train or [maze])]
+            if seen:
+                raise EvolveError(
+                    f"--validation-mazes: {', '.join(seen[:3])}{' ...' if len(seen) > 3 else ''} "
+                    "also in training; a validation set must hold mazes the run does not train in"
+                )
         cfg = load_config(spec.algo, config, spec.pop)  # check before touching the disk
         rc = cfg.reproduction_config
         keep = max(rc.elitism, rc.min_species_size)
@@ -418,6 +444,8 @@ def _evolve(
         write_json(files["maze.json"], maze.to_dict())
         if train is not None:  # the set as it was: files may change, generated mazes not
             write_json(files["mazes.json"], [m.to_dict() for m in train])
+        if val is not None:
+            write_json(files["validation.json"], [m.to_dict() for m in val])
         ckpt = None
     cfg = load_config(spec.algo, files["config.ini"], spec.pop)
     if ckpt is None:
@@ -462,12 +490,13 @@ def maze_rng(seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, 0x6D7A]))
 
 
-def train_set(out: Path) -> list[Maze]:
-    """The training mazes of a multi-maze run folder (``mazes.json``)."""
-    data = _read(out / "mazes.json", "json")
+def train_set(out: Path, name: str = "mazes.json") -> list[Maze]:
+    """The training mazes of a multi-maze run folder (``mazes.json``; or its validation set,
+    ``validation.json``)."""
+    data = _read(out / name, "json")
     if not isinstance(data, list) or not data:
-        raise EvolveError(f"{out / 'mazes.json'} does not hold a list of mazes")
-    return [maze_from_dict(d, f"{out / 'mazes.json'}[{i}]") for i, d in enumerate(data)]
+        raise EvolveError(f"{out / name} does not hold a list of mazes")
+    return [maze_from_dict(d, f"{out / name}[{i}]") for i, d in enumerate(data)]
 
 
 def mean_result(parts: Sequence[EpisodeResult]) -> EpisodeResult:
@@ -521,6 +550,9 @@ def _loop(
     world.bit_generator.state = ckpt["world"]
     evaluator = Evaluator(maze, spec.algo, str(files["config.ini"]), workers, spec.options)
     train = train_set(files["mazes.json"].parent) if spec.train_mazes else None
+    val = None
+    if spec.validation_mazes:
+        val = validation_episodes(train_set(files["validation.json"].parent, "validation.json"))
     mrng = None
     if train is not None:
         mrng = np.random.default_rng()
@@ -550,17 +582,40 @@ def _loop(
                 if g.fitness > items[best_i][1].fitness:
                     best_i = i
             best = items[best_i][1]
-            if ckpt["best"] is None or best.fitness > ckpt["best"]["fitness"]:
+            cand, validated = best_i, None
+            if val is not None:  # the generation's best few drive in the validation set
+                top = sorted(range(len(items)), key=lambda i: -items[i][1].fitness)[:VALIDATE_TOP]
+                vparts = evaluator.many([items[i][1] for i in top], val)
+                vres = mean_result(vparts)
+                j = int(np.argmax(vres.fitness))  # the first of equals: the better on training
+                cand = top[j]
+                validated = {
+                    "fitness": float(vres.fitness[j]),
+                    "success_rate": float(np.mean([p.arrived[j] for p in vparts])),
+                    "genomes": len(top),
+                    "agent_steps": vres.agent_steps,
+                }
+                ckpt["agent_steps"] += vres.agent_steps
+            g_c = items[cand][1]
+            if val is None:
+                better = ckpt["best"] is None or g_c.fitness > ckpt["best"]["fitness"]
+            else:
+                better = ckpt["best"] is None or (
+                    validated["fitness"] > ckpt["best"]["validation"]["fitness"]
+                )
+            if better:
                 ckpt["best"] = {
-                    "genome": copy.deepcopy(best),
-                    "fitness": best.fitness,
+                    "genome": copy.deepcopy(g_c),
+                    "fitness": g_c.fitness,
                     "phases": plist,
                     "generation": gen,
-                    **{k: v for k, v in res.summary(best_i).items() if k != "fitness"},
+                    **{k: v for k, v in res.summary(cand).items() if k != "fitness"},
                 }
                 if chosen is not None:
                     ckpt["best"]["mazes"] = [m.name for m in chosen]
-                    ckpt["best"]["per_maze"] = [r.summary(best_i) for r in per_maze]
+                    ckpt["best"]["per_maze"] = [r.summary(cand) for r in per_maze]
+                if validated is not None:
+                    ckpt["best"]["validation"] = validated
             ckpt["agent_steps"] += res.agent_steps
             # neat-python's termination: fitness_criterion over the population vs the threshold
             solved = (
@@ -601,6 +656,8 @@ def _loop(
                 stats["mazes"] = [m.name for m in chosen]
                 stats["per_maze"] = [r.summary(best_i) for r in per_maze]
                 ckpt["maze_rng"] = mrng.bit_generator.state
+            if validated is not None:
+                stats["validation"] = validated
             ckpt["history"].append(stats)
             ckpt["last"] = stats
             ckpt["generation"] = gen + 1
@@ -656,6 +713,11 @@ def _finish(
                 "winner_per_maze": best.get("per_maze"),
             }
             if spec.train_mazes
+            else {}
+        ),
+        **(
+            {"validation_mazes": spec.validation_mazes, "winner_validation": best["validation"]}
+            if spec.validation_mazes
             else {}
         ),
         # the winner: the best genome ever, in its own episode (the movers it was scored with)

@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
 # Generalisation, issue 24's levers: NEAT-NC with the geodesic fitness (progress along the maze),
 # everything else as the pilot (30 training mazes, K = 3 per generation, paper budget), evaluated
-# on the same 100 held-out mazes and the paper's three. K=, POP=, GENS= change the recipe (the
-# folder's name says which: neat-nc-geo[-kK][-pPOP][-gGENS]-sS); SEEDS= picks seeds. Resumable;
-# one core per shell.
+# on the same 100 held-out mazes and the paper's three. K=, POP=, GENS= change the recipe, VAL=1
+# picks the winner on 20 validation mazes (--validation-mazes random:20@500:movers=1) (the
+# folder's name says which: neat-nc-geo[-kK][-pPOP][-gGENS][-v]-sS); SEEDS= picks seeds.
+# Resumable; one core per shell.
 cd "$(dirname "$0")/../../.." && { [ ! -f .venv/bin/activate ] || . .venv/bin/activate; }
 TRAIN="random:30@0:movers=1"; HELD="random:100@1000:movers=1"
-K=${K:-3}; POP=${POP:-50}; GENS=${GENS:-10}
+K=${K:-3}; POP=${POP:-50}; GENS=${GENS:-10}; VALSET="random:20@500:movers=1"
 TAG=""; [ "$K" = 3 ] || TAG="$TAG-k$K"; [ "$POP" = 50 ] || TAG="$TAG-p$POP"; [ "$GENS" = 10 ] || TAG="$TAG-g$GENS"
+EXTRA=(); [ -z "$VAL" ] || { TAG="$TAG-v"; EXTRA=(--validation-mazes "$VALSET"); }
 for s in ${SEEDS:-0 1 2 3 4}; do
   d=runs/gen/neat-nc-geo$TAG-s$s
   [ -f $d/result.json ] || neatnc evolve --algo neat-nc --fitness geodesic --train-mazes "$TRAIN" \
-    --mazes-per-generation $K --generations $GENS --pop $POP --seed $s --workers 1 --out $d --quiet \
+    --mazes-per-generation $K --generations $GENS --pop $POP --seed $s --workers 1 --out $d --quiet "${EXTRA[@]}" \
     || neatnc evolve --resume $d --workers 1 --quiet
   [ -f $d/eval-held.json ] || neatnc evaluate $d --mazes "$HELD" --phases 1 --out $d/eval-held.json --quiet
   [ -f $d/eval-paper.json ] || neatnc evaluate $d --mazes smaze,dynamic,zigzag --phases 3 --out $d/eval-paper.json --quiet
