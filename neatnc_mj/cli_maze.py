@@ -26,6 +26,43 @@ def cmd_generate(args: argparse.Namespace) -> None:
         print(f"wrote {maze_png(maze, args.png)}")
 
 
+def _size(text: str) -> tuple[float, float]:
+    try:
+        w, h = (float(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in metres, got {text!r}") from None
+    return w, h
+
+
+def cmd_import(args: argparse.Namespace) -> None:
+    from neatnc_mj.cli import check_out_file
+    from neatnc_mj.maze import save_maze
+    from neatnc_mj.mazegen import reachable
+    from neatnc_mj.mazeimport import import_file
+
+    out = check_out_file(args.out, (".json", ".toml"), "--out")
+    if args.png is not None:
+        check_out_file(args.png, (".png",), "--png")
+    maze = import_file(args.file, args.size, args.min_corridor)
+    if not reachable(maze):
+        from neatnc_mj.maze import MazeError
+
+        raise MazeError(f"{args.file}: the robot cannot drive from the spawn point to the goal")
+    save_maze(maze, out)
+    w, h = maze.size
+    cell = maze.see_zone[2] - maze.see_zone[0]  # the goal zone is one cell
+    print(
+        f"wrote {out}: {maze.name}, a {w:.2f} x {h:.2f} m arena of {len(maze.walls)} wall boxes "
+        f"(cells of {cell:.2f} m), start ({maze.start[0]:.2f}, "
+        f"{maze.start[1]:.2f}), goal ({maze.goal[0]:.2f}, {maze.goal[1]:.2f}); use it as "
+        f"--maze {out}"
+    )
+    if args.png is not None:
+        from neatnc_mj.mazeplot import maze_png
+
+        print(f"wrote {maze_png(maze, args.png)}")
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     from neatnc_mj.mazegen import Knobs
 
@@ -56,3 +93,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--out", required=True, help="maze file to write (.json or .toml)")
     g.add_argument("--png", help="also write a picture of the maze (.png)")
     g.set_defaults(func=cmd_generate)
+    i = msub.add_parser(
+        "import",
+        help="turn a DeepMind Lab text maze (labmaze's output) into a maze file",
+        description="Read a text maze in DeepMind Lab's format ('*' wall, ' ' or '.' floor, "
+        "'P' spawn, 'G' goal; the first line is north) and write a maze file. Every character "
+        "becomes a square cell: the largest that fits the grid in --size, or --min-corridor if "
+        "that is larger (the arena then grows). The first P is the start, the G farthest from "
+        "it along the maze the goal.",
+    )
+    i.add_argument("file", help="the text maze (e.g. str(labmaze.RandomMaze(...).entity_layer))")
+    i.add_argument("--out", required=True, help="maze file to write (.json or .toml)")
+    i.add_argument(
+        "--size", type=_size, default=(8.0, 6.0), help="arena to fit, WxH in m (8x6, the paper's)"
+    )
+    i.add_argument(
+        "--min-corridor", type=float, default=1.0, help="narrowest corridor (m, default 1.0)"
+    )
+    i.add_argument("--png", help="also write a picture of the maze (.png)")
+    i.set_defaults(func=cmd_import)

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from neatnc_mj.maze import Maze, MazeError, maze_from_dict
+from neatnc_mj.maze import Maze, MazeError, maze_from_dict, reset_phases
 from neatnc_mj.mazegen import maze_set, same_maze
 
 
@@ -49,7 +49,7 @@ def refuse_training(mazes: Sequence[Maze], trained: Sequence[Maze]) -> None:
 
 def episode_phases(maze: Maze, seed: int) -> np.ndarray:
     """The mover phases of ``MazeEnv.reset(seed=seed)`` in ``maze``."""
-    return np.random.default_rng(seed).uniform(0.0, 2 * np.pi, len(maze.movers))
+    return reset_phases(maze, seed)
 
 
 def success_interval(k: int, n: int) -> tuple[float, float]:

@@ -42,7 +42,7 @@ from neatnc_mj.io import (
     write_pickle,
     write_signed_pickle,
 )
-from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
+from neatnc_mj.maze import Maze, draw_phases, maze_from_dict, resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import MOTIONS
 
@@ -523,8 +523,8 @@ def generation_phases(seed: int, n_movers: int, generation: int) -> np.ndarray:
     """The mover phases that generation ``generation`` of a run with ``seed`` faced."""
     rng = world_rng(seed)
     for _ in range(generation):
-        rng.uniform(0.0, 2 * np.pi, n_movers)
-    return rng.uniform(0.0, 2 * np.pi, n_movers)
+        draw_phases(rng, n_movers)
+    return draw_phases(rng, n_movers)
 
 
 def _save_checkpoint(files: dict[str, Path], spec: RunSpec, ckpt: dict[str, Any]) -> None:
@@ -566,13 +566,13 @@ def _loop(
             items = list(pop.population.items())
             genomes = [g for _, g in items]
             if train is None:
-                phases = world.uniform(0.0, 2 * np.pi, len(maze.movers))
+                phases = draw_phases(world, len(maze.movers))
                 res = evaluator(genomes, phases)
                 chosen, per_maze = None, None
             else:  # the same K mazes for every genome, its fitness the mean of its episodes
                 pick = mrng.choice(len(train), spec.mazes_per_generation, replace=False)
                 chosen = [train[int(i)] for i in pick]
-                phases = [world.uniform(0.0, 2 * np.pi, len(m.movers)) for m in chosen]
+                phases = [draw_phases(world, len(m.movers)) for m in chosen]
                 per_maze = evaluator.many(genomes, list(zip(chosen, phases, strict=True)))
                 res = mean_result(per_maze)
             plist = phases.tolist() if chosen is None else [ph.tolist() for ph in phases]

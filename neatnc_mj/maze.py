@@ -68,7 +68,25 @@ class Mover:
 
     def position(self, phi: float) -> tuple[float, float]:
         """Centre of the mover at phase ``phi``."""
-        return self.cx + math.sin(phi) * self.range_x, self.cy + math.cos(phi) * self.range_y
+        x, y = mover_centres(self.cx, self.cy, self.range_x, self.range_y, np.float64(phi))
+        return float(x), float(y)
+
+
+def mover_centres(cx: Any, cy: Any, range_x: Any, range_y: Any, phase: Any) -> tuple[Any, Any]:
+    """The movers' law, the one every caller uses: the centre at phase ``phi`` is
+    ``(cx + sin(phi) range_x, cy + cos(phi) range_y)`` (numbers or broadcasting arrays)."""
+    return cx + np.sin(phase) * range_x, cy + np.cos(phase) * range_y
+
+
+def draw_phases(rng: np.random.Generator, n_movers: int) -> np.ndarray:
+    """The movers' starting phases, the one draw every caller uses: uniform in [0, 2 pi)."""
+    return rng.uniform(0.0, 2 * np.pi, n_movers)
+
+
+def reset_phases(maze: Maze, seed: int) -> np.ndarray:
+    """The phases ``MazeEnv.reset(seed=seed)`` draws in ``maze``: what every algorithm's
+    evaluation episode ``seed`` meets."""
+    return draw_phases(np.random.default_rng(seed), len(maze.movers))
 
 
 @dataclass(frozen=True)
@@ -267,7 +285,8 @@ def validate(m: Maze) -> None:
             )
         # a mover that covers the start at every phase makes every robot collide at step 0
         phi = np.linspace(0.0, 2 * np.pi, 721)
-        gap = np.hypot(mv.cx + np.sin(phi) * mv.range_x - sx, mv.cy + np.cos(phi) * mv.range_y - sy)
+        x, y = mover_centres(mv.cx, mv.cy, mv.range_x, mv.range_y, phi)
+        gap = np.hypot(x - sx, y - sy)
         if gap.max() < mv.radius + ROBOT_RADIUS:
             raise MazeError(
                 f"{where}: movers[{i}] covers the start ({sx}, {sy}) at every phase (its centre "

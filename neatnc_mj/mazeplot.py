@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from neatnc_mj.maze import ROBOT_RADIUS, Maze
+from neatnc_mj.maze import ROBOT_RADIUS, Maze, mover_centres
 from neatnc_mj.plots import new_figure, save_png
 
 
@@ -26,9 +26,7 @@ def draw_maze(
         ax.add_patch(Rectangle((w.x0, w.y0), w.x1 - w.x0, w.y1 - w.y0, color="#444444", lw=0))
     phi = np.linspace(0, 2 * np.pi, 73)
     for m in maze.movers:
-        ax.plot(
-            m.cx + np.sin(phi) * m.range_x, m.cy + np.cos(phi) * m.range_y, color="#d08030", lw=1
-        )
+        ax.plot(*mover_centres(m.cx, m.cy, m.range_x, m.range_y, phi), color="#d08030", lw=1)
         ax.add_patch(Circle((m.cx, m.cy), m.radius, color="#d08030", alpha=0.6, lw=0))
     ax.add_patch(Circle(maze.goal, maze.goal_radius, color="#2a9d2a", lw=0))
     sx, sy, th = maze.start

@@ -21,7 +21,7 @@ from mujoco import rollout
 from neatnc_mj import cells as cells_mod
 from neatnc_mj import kernels
 from neatnc_mj.border import DEFAULT_CELLS, BorderModel, navigation_cells, parse_cells
-from neatnc_mj.maze import Maze
+from neatnc_mj.maze import Maze, draw_phases, mover_centres
 from neatnc_mj.robot import (
     OMEGA_MAX,
     RADAR_RANGE,
@@ -216,11 +216,22 @@ class Simulator:
 
     # ------------------------------------------------------------ movers
 
+    def advance_movers(self) -> None:
+        """Move every mover's phase on by one control step (its ``speed``)."""
+        self._phase = self._phase + self._mv[:, 5]
+        if self._own is not None:
+            self._own += self._mv[:, 5]
+
+    @property
+    def goal(self) -> np.ndarray:
+        """The goal's centre (x, y) in metres."""
+        return self._goal
+
     def mover_positions(self, phase: np.ndarray | None = None) -> np.ndarray:
         """Mover centres (..., n_movers, 2) at ``phase`` (default: the current shared phases)."""
         p = self._phase if phase is None else np.asarray(phase)
         mv = self._mv
-        return np.stack([mv[:, 0] + np.sin(p) * mv[:, 3], mv[:, 1] + np.cos(p) * mv[:, 4]], -1)
+        return np.stack(mover_centres(mv[:, 0], mv[:, 1], mv[:, 3], mv[:, 4], p), -1)
 
     # ------------------------------------------------------------ episode
 
@@ -231,7 +242,7 @@ class Simulator:
             self.rng = np.random.default_rng(seed)
         nm = len(self.maze.movers)
         if phases is None:
-            self._phase = self.rng.uniform(0.0, 2 * np.pi, nm)
+            self._phase = draw_phases(self.rng, nm)
         else:
             self._phase = np.array(phases, dtype=np.float64).reshape(-1)
             if self._phase.shape != (nm,):
@@ -287,9 +298,7 @@ class Simulator:
                 sensordata=sens,
             )
         if nm:
-            self._phase = self._phase + self._mv[:, 5]
-            if self._own is not None:
-                self._own += self._mv[:, 5]
+            self.advance_movers()
         self.t += 1
         if not r:
             return self.state()
@@ -312,9 +321,7 @@ class Simulator:
         the new heading per 0.1 s step; the pose is written into the robot's state, and a
         chassis contact in the final state is a collision."""
         if len(self._phase):
-            self._phase = self._phase + self._mv[:, 5]
-            if self._own is not None:
-                self._own += self._mv[:, 5]
+            self.advance_movers()
         self.t += 1
         if not len(running):
             return self.state()

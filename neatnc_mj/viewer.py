@@ -215,7 +215,7 @@ def _observe(sim: Any, d: mujoco.MjData, observation: str) -> tuple[np.ndarray, 
         vec, pnt, dist = fan.prepare(pose)
         fan.cast_one(d, pnt[0], vec[0], dist[0])
         points = fan.points(pose, vec, dist)
-    cells = navigation_cells(sim.border, pose, speed, sim._goal, movers, sim.sensor_radius, points)
+    cells = navigation_cells(sim.border, pose, speed, sim.goal, movers, sim.sensor_radius, points)
     if observation == "cells":
         return cells[0], cells[0]
     vec, pnt, dist = sim.radar.prepare(pose)
@@ -245,7 +245,7 @@ def _live(viewer, m, d, info: Any, keys: _Keys, speed: float, end) -> None:
             with viewer.lock():
                 if viewer.perturb.active:
                     dragged |= {k for k, b in body_of.items() if b == viewer.perturb.select}
-                sim._phase = sim._phase + sim._mv[:, 5]
+                sim.advance_movers()
                 movers = sim.mover_positions()
                 for k in range(m.nmocap):
                     if k not in dragged:

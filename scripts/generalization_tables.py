@@ -27,6 +27,14 @@ LABELS["neat-nc-g30"] = "NEAT-NC (cells), 30 generations"
 LABELS["neat-nc-geo"] = "NEAT-NC (cells), geodesic fitness"
 LABELS["neat-nc-geo-k6"] = "NEAT-NC (cells), geodesic fitness, 6 mazes per generation"
 LABELS["neat-nc-geo-p100"] = "NEAT-NC (cells), geodesic fitness, population 100"
+LABELS["neat-nc-geo-g30"] = "NEAT-NC (cells), geodesic fitness, 30 generations"
+LABELS["neat-nc-geo-g30-v"] = (
+    "NEAT-NC (cells), geodesic fitness, 30 generations, winner picked on 20 validation mazes"
+)
+LABELS["wall-follower"] = "wall follower (cells, written; not trained)"
+LABELS["wall-follower-nomovers"] = "wall follower, the same mazes without their mover"
+LABELS["bug2"] = "Bug2 (cells, written; not trained)"
+LABELS["bug2-nomovers"] = "Bug2, the same mazes without their mover"
 PAPER = {"smaze": "the S maze", "dynamic": "the dynamic maze", "zigzag": "the zigzag"}
 
 

@@ -18,7 +18,7 @@ from gymnasium import spaces
 from neatnc_mj import fitness as fit
 from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.envs.maze_env import cells_space
-from neatnc_mj.maze import Maze, resolve_maze
+from neatnc_mj.maze import Maze, draw_phases, resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Simulator, State
 
@@ -90,7 +90,7 @@ class RobotBatch:
     def reset(self, idx: Sequence[int] | np.ndarray) -> State:
         """New episodes for robots ``idx`` (phases drawn from their generators)."""
         idx = np.asarray(idx, dtype=np.intp)
-        phases = np.array([self.rngs[i].uniform(0.0, 2 * np.pi, self._n_movers) for i in idx])
+        phases = np.array([draw_phases(self.rngs[i], self._n_movers) for i in idx])
         self.state = self.sim.reset_agents(idx, phases.reshape(len(idx), self._n_movers))
         self.t[idx] = 0
         self.returns[idx] = 0.0

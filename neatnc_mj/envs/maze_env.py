@@ -11,7 +11,7 @@ from gymnasium import spaces
 from neatnc_mj import cells as cells_mod
 from neatnc_mj import fitness as fit
 from neatnc_mj.border import DEFAULT_CELLS
-from neatnc_mj.maze import Maze, resolve_maze
+from neatnc_mj.maze import Maze, draw_phases, resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Simulator, State
 
@@ -126,7 +126,7 @@ class MazeEnv(gym.Env):
 
     def _start(self) -> tuple[np.ndarray, dict[str, Any]]:
         """Draw the movers' phases, put the robot on the start, and observe."""
-        self._phases = self.np_random.uniform(0.0, 2 * np.pi, len(self.maze.movers))
+        self._phases = draw_phases(self.np_random, len(self.maze.movers))
         self._state = self.sim.reset(phases=self._phases)
         self._t = 0
         self._return = 0.0
