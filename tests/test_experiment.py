@@ -117,6 +117,7 @@ def test_killed_sweep_restarts_with_one_row_per_job(tmp_path: Path) -> None:
         )
 
 
+@pytest.mark.slow  # over 10 s; CI runs the slow tests too (.ci/run)
 def test_terminated_sweep_logs_its_time_and_resumes(tmp_path: Path) -> None:
     args = ["--mazes", "smaze", "--algos", "neat-nc", "--runs", "3", "--generations", "2"]
     args += ["--pop", "6", "--jobs", "1", "--quiet", "--out", str(tmp_path)]
@@ -161,6 +162,7 @@ def test_local_worker_death_without_retries_fails_the_job(tmp_path: Path) -> Non
     assert not (tmp_path / "failed" / f"{jobs[0].key}.txt").exists()
 
 
+@pytest.mark.slow  # over 10 s; CI runs the slow tests too (.ci/run)
 def test_ray_backend_runs_a_tiny_grid_on_a_local_instance(tmp_path: Path) -> None:
     ray = pytest.importorskip("ray")
     ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # workers need crash_once
@@ -221,6 +223,7 @@ def crash_seed_0(job: Job, root: str) -> dict:
     return run_job(job, root)
 
 
+@pytest.mark.slow  # over 10 s; CI runs the slow tests too (.ci/run)
 def test_one_job_that_keeps_crashing_takes_only_its_own_retries(tmp_path: Path) -> None:
     jobs = plan(["smaze"], ["neat"], 4, TINY)
     prog = run_experiment(jobs, tmp_path, n_jobs=2, retries=1, runner=crash_seed_0)

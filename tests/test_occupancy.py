@@ -74,7 +74,9 @@ def _cell_window(pose: np.ndarray, k: int, pad: float = 0.01) -> np.ndarray:
     return np.array([*(w.min(0) - pad), *(w.max(0) + pad)])
 
 
-@pytest.mark.parametrize("name", PAPER_MAZES)
+@pytest.mark.parametrize(
+    "name", [PAPER_MAZES[0], *(pytest.param(n, marks=pytest.mark.slow) for n in PAPER_MAZES[1:])]
+)
 def test_geometry_matches_a_dense_reference(name: str) -> None:
     maze = paper_maze(name)
     model = build_model(maze)

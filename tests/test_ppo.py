@@ -71,7 +71,14 @@ def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert not (tmp_path / "a").exists() and not (tmp_path / "c").exists()
 
 
-@pytest.mark.parametrize(("envs", "train"), [(1, None), (8, None), (2, "random:3@0,dynamic")])
+@pytest.mark.parametrize(
+    ("envs", "train"),
+    [
+        (1, None),
+        pytest.param(8, None, marks=pytest.mark.slow),
+        pytest.param(2, "random:3@0,dynamic", marks=pytest.mark.slow),
+    ],
+)
 def test_killed_training_resumes_exactly(tmp_path: Path, envs: int, train: str | None) -> None:
     """SIGKILLed after a checkpoint (taken mid-episode) and resumed, a run ends with the same
     parameters, episodes and result as one never stopped: the envs, SB3's last observations and

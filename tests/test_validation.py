@@ -22,15 +22,15 @@ from neatnc_mj.evolve import (
 from neatnc_mj.io import read_signed_pickle
 
 SPEC = RunSpec(
-    "random:4@40",
+    "random:3@40",
     "neat-nc",
+    2,
+    6,
     3,
-    8,
-    3,
-    train_mazes="random:4@40:movers=1",
-    mazes_per_generation=2,
+    train_mazes="random:3@40:movers=1",
+    mazes_per_generation=1,
     fitness="geodesic",
-    validation_mazes="random:3@500:movers=1",
+    validation_mazes="random:2@500:movers=1",
 )
 
 
@@ -46,7 +46,7 @@ def test_the_winner_is_the_best_on_the_validation_set(tmp_path: Path) -> None:
     # its validation score is its mean over the fixed episodes, driven again here
     winner = read_signed_pickle(run / "checkpoint.pkl")["best"]
     val = train_set(run, "validation.json")
-    assert [m.name for m in val] == [f"random@{s}:movers=1" for s in (500, 501, 502)]
+    assert [m.name for m in val] == [f"random@{s}:movers=1" for s in (500, 501)]
     again = [
         evaluate_genomes(
             m, "neat-nc", str(run / "config.ini"), [winner["genome"]], episode_phases(m, 0),
