@@ -2,7 +2,7 @@
 
 A classical algorithm (``neatnc_mj.algorithms``, family ``classical``) needs no training, so its
 "run" in a maze is one episode: the controller drives the robot with the mover phases that
-``MazeEnv.reset(seed=seed)`` draws (``evaluate.episode_phases``), the paper's fitness and the
+``MazeEnv.reset(seed=seed)`` draws (``maze.reset_phases``), the paper's fitness and the
 sensing options of the run. The folder holds ``run.json``, ``maze.json`` and ``result.json``
 with the fields an evolution run's have, so ``report``, ``evaluate``, ``render`` and ``view``
 read it the same way.
@@ -18,11 +18,12 @@ from neatnc_mj import algorithms
 from neatnc_mj.border import DEFAULT_CELLS, check_sensing
 from neatnc_mj.episode import EpisodeResult, evaluate
 from neatnc_mj.errors import NeatncError
-from neatnc_mj.evaluate import episode_phases
 from neatnc_mj.fitness import FITNESSES
 from neatnc_mj.io import write_json
-from neatnc_mj.maze import Maze, resolve_maze
+from neatnc_mj.maze import Maze, reset_phases
+from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
+from neatnc_mj.runjson import write_run_json
 from neatnc_mj.sim import MOTIONS
 
 
@@ -48,7 +49,7 @@ def drive(
         maze,
         [a.make_controller()],
         a.observation,
-        episode_phases(maze, seed),
+        reset_phases(maze, seed),
         record=(0,) if record else (),
         cells=cells,
         radar_range=radar_range,
@@ -94,7 +95,7 @@ def run_classical(
     ep = res.summary(0)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "run.json", {"algo": algo, "spec": spec, "versions": versions()})
+    write_run_json(out, algo, spec, versions())
     write_json(out / "maze.json", maze.to_dict())
     keys = ("fitness", "path_length", "success", "collided", "steps")
     result = {

@@ -6,7 +6,7 @@ import argparse
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
-    from neatnc_mj.cli import UserError, check_out_file
+    from neatnc_mj.cli_args import UserError, check_out_file
     from neatnc_mj.evaluate import evaluate_run, refuse_training, training_mazes
     from neatnc_mj.io import write_json
     from neatnc_mj.mazegen import maze_set

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from neatnc_mj.cli import (
+from neatnc_mj.cli_args import (
     UserError,
     add_fitness_arg,
     add_sensing_args,

@@ -7,7 +7,7 @@ import signal
 import sys
 from pathlib import Path
 
-from neatnc_mj.cli import (
+from neatnc_mj.cli_args import (
     UserError,
     add_sensing_args,
     add_tensorboard_arg,

@@ -6,7 +6,7 @@ import argparse
 
 
 def cmd_generate(args: argparse.Namespace) -> None:
-    from neatnc_mj.cli import check_out_file
+    from neatnc_mj.cli_args import check_out_file
     from neatnc_mj.maze import save_maze
     from neatnc_mj.mazegen import Knobs, generate
 
@@ -35,7 +35,7 @@ def _size(text: str) -> tuple[float, float]:
 
 
 def cmd_import(args: argparse.Namespace) -> None:
-    from neatnc_mj.cli import check_out_file
+    from neatnc_mj.cli_args import check_out_file
     from neatnc_mj.maze import save_maze
     from neatnc_mj.mazegen import reachable
     from neatnc_mj.mazeimport import import_file

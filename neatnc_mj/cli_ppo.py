@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from neatnc_mj.cli import (
+from neatnc_mj.cli_args import (
     UserError,
     add_fitness_arg,
     add_sensing_args,

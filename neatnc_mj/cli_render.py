@@ -9,174 +9,30 @@ the episode that was scored. Traces are the interface: another backend (PPO) onl
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import warnings
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from neatnc_mj import algorithms
-from neatnc_mj.cli import UserError, add_trust_arg
-from neatnc_mj.runfolder import RunInfo, load_run
+from neatnc_mj.cli_args import UserError, add_trust_arg
+from neatnc_mj.runfolder import load_run
+from neatnc_mj.traces import (  # noqa: F401 (the library's, named here as before)
+    FITNESS_TOL,
+    POLICY_RTOL,
+    multi_traces,
+    population_traces,
+    winner_trace,
+)
 
 if TYPE_CHECKING:  # the command line starts without importing mujoco
     from neatnc_mj.episode import Trace
     from neatnc_mj.maze import Maze
 
-FITNESS_TOL = 1e-6
-"""How far a re-simulated fitness may be from the stored one (paper units)."""
-POLICY_RTOL = 1e-7
-"""The same for a PPO policy, relative: its float32 network goes through torch's CPU kernels,
-which round in other ways on other CPUs (1e-8 relative seen between two x86-64 machines)."""
-
-
-def _sensing(spec: dict[str, Any]) -> dict[str, Any]:
-    """The sensing options a run was made with (``cells``, ``radar_range``), and its
-    ``fitness`` where it is not the paper's."""
-    out = {"cells": spec["cells"], "radar_range": float(spec["radar_range"])}
-    return out | ({"fitness": spec["fitness"]} if spec.get("fitness", "paper") != "paper" else {})
-
-
-def _options(spec: dict[str, Any]) -> dict[str, Any]:
-    """The simulator options an evolution run was made with (its sensing and ``motion``)."""
-    return {**_sensing(spec), "motion": spec.get("motion", "physics")}
-
-
-def _mismatch(message: str, strict: bool, run: Path | None = None) -> None:
-    if run is not None:
-        from neatnc_mj.evolve import version_note
-
-        message += version_note(run)
-    if strict:
-        raise UserError(message)
-    warnings.warn(message + " (drawn anyway)", stacklevel=3)
-
-
-def winner_trace(info: RunInfo, strict: bool = True) -> Trace:
-    """Re-simulate a run's winner with its movers; its trace, checked against its fitness (a
-    mismatch raises, or with ``strict=False`` warns: another CPU can round one run otherwise)."""
-    from neatnc_mj.episode import Trace
-    from neatnc_mj.evolve import evaluate_nets
-
-    algo = info.spec["algo"]
-    w = info.winner
-    if "mazes" in w:  # a multi-maze run: its episode in the first of its mazes
-        return multi_traces(info, strict)[0]
-    if algorithms.get(algo).family == "classical":
-        from neatnc_mj.baseline import drive
-
-        res = drive(algo, info.maze, int(info.spec["seed"]), record=True, **_options(info.spec))
-        got, want = float(res.fitness[0]), float(w["fitness"])
-        if not abs(got - want) <= FITNESS_TOL:
-            _mismatch(
-                f"{info.path}: the controller now scores {got!r}, the run stored {want!r}; the "
-                "code changed, so a video would not show the scored episode",
-                strict,
-                info.path,
-            )
-        return res.traces[0]
-    if algo == "ppo":
-        from neatnc_mj.ppo import load_model, run_policy
-
-        trace = Trace()
-        ep = run_policy(
-            load_model(info.path),
-            info.maze,
-            info.spec["observation"],
-            info.spec["seed"],
-            trace,
-            sensing=_sensing(info.spec),
-        )
-        got, want = float(ep["fitness"]), float(w["fitness"])
-        if not abs(got - want) <= max(FITNESS_TOL, POLICY_RTOL * abs(want)):
-            _mismatch(
-                f"{info.path}: the deterministic policy now scores {got!r}, the run stored "
-                f"{want!r}; a video would not show the scored episode",
-                strict,
-                info.path,
-            )
-        return trace
-    res = evaluate_nets(
-        info.maze, algo, [w["net"]], w["phases"], record=[0], options=_options(info.spec)
-    )
-    got, want = float(res.fitness[0]), float(w["fitness"])
-    if not abs(got - want) <= FITNESS_TOL:
-        _mismatch(
-            f"{info.path}: the re-simulated winner scores {got!r}, the run stored {want!r}; "
-            "the code or the run's files changed, so a video would not show the scored episode",
-            strict,
-            info.path,
-        )
-    return res.traces[0]
-
-
-def population_traces(info: RunInfo, trust: bool = False) -> list[Trace]:
-    """Traces of the final generation's population, re-simulated with that generation's movers
-    (none for a PPO run, which has one policy). The population is in ``checkpoint.pkl``, a
-    pickle, read only if this user's key signed it (or with ``trust``); otherwise, or where
-    there is none (an exported folder), the winner is drawn alone, with a warning."""
-    from neatnc_mj.evolve import evaluate_genomes
-    from neatnc_mj.io import UntrustedFile, read_signed_pickle
-
-    algo = info.spec["algo"]
-    if algorithms.get(algo).family != "neat":  # one policy, no population
-        return []
-    ck, st = info.path / "checkpoint.pkl", info.path / "stats.json"
-    if not ck.is_file() or not st.is_file():
-        warnings.warn(
-            f"{info.path} has no checkpoint.pkl (an exported run?): the final generation's "
-            "paths are not drawn, only the winner's",
-            stacklevel=2,
-        )
-        return []
-    try:
-        ckpt = read_signed_pickle(ck, trust)
-    except UntrustedFile as e:
-        warnings.warn(f"{e}; only the winner's path is drawn", stacklevel=2)
-        return []
-    except Exception as e:  # noqa: BLE001 (unpickling raises anything at all)
-        raise UserError(f"{ck} is unreadable (truncated or corrupt: {e})") from None
-    try:
-        stats = json.loads(st.read_text())
-        genomes = list(ckpt["population"].population.values())
-        last = stats[-1]
-        if "phases" in last:
-            phases = np.asarray(last["phases"], dtype=np.float64)
-        else:  # a run from before the phases were recorded: draw them again from the seed
-            from neatnc_mj.evolve import generation_phases
-
-            phases = generation_phases(
-                int(info.spec["seed"]), len(info.maze.movers), int(last["generation"])
-            )
-    except (OSError, ValueError, KeyError, IndexError, AttributeError, TypeError) as e:
-        raise UserError(f"{info.path}: cannot read the final population: {e}") from None
-    if not genomes:
-        return []
-    n = len(genomes)
-    res = evaluate_genomes(
-        info.maze,
-        algo,
-        str(info.path / "config.ini"),
-        genomes,
-        phases,
-        record=range(n),
-        options=_options(info.spec),
-    )
-    for i, g in enumerate(genomes):
-        stored = getattr(g, "fitness", None)
-        if stored is not None and not abs(float(res.fitness[i]) - stored) <= FITNESS_TOL:
-            raise UserError(
-                f"{info.path}: genome {g.key} of the final population re-simulates to "
-                f"{float(res.fitness[i])!r}, the run stored {stored!r}"
-            )
-    return [res.traces[i] for i in range(n)]
-
 
 def _check_output(path: str | Path, suffixes: tuple[str, ...], flag: str) -> Path:
-    from neatnc_mj.cli import check_out_file
+    from neatnc_mj.cli_args import check_out_file
 
     p = check_out_file(path, suffixes, flag)
     if not p.parent.is_dir():
@@ -256,31 +112,6 @@ def render_run(
             antialias, population, progress,
         )  # fmt: skip
     return written
-
-
-def multi_traces(info: RunInfo, strict: bool = True) -> list[Trace]:
-    """The winner of a multi-maze run in each of its mazes (with its movers there); the mean
-    fitness is checked against the stored one."""
-    import copy
-
-    from neatnc_mj.evolve import evaluate_nets
-
-    w, traces, fits = info.winner, [], []
-    base = copy.deepcopy(w["net"])  # each episode starts from the network's fresh state
-    for maze, ph in zip(w["mazes"], w["phases"], strict=True):
-        opts = _options(info.spec)
-        res = evaluate_nets(maze, info.spec["algo"], [copy.deepcopy(base)], ph, [0], opts)
-        traces.append(res.traces[0])
-        fits.append(float(res.fitness[0]))
-    got, want = float(np.mean(fits)), float(w["fitness"])
-    if not abs(got - want) <= FITNESS_TOL:
-        _mismatch(
-            f"{info.path}: the re-simulated winner scores {got!r} (mean of its mazes), the run "
-            f"stored {want!r}",
-            strict,
-            info.path,
-        )
-    return traces
 
 
 def _draw(

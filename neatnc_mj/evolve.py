@@ -42,7 +42,8 @@ from neatnc_mj.io import (
     write_pickle,
     write_signed_pickle,
 )
-from neatnc_mj.maze import Maze, draw_phases, maze_from_dict, resolve_maze
+from neatnc_mj.maze import Maze, draw_phases, maze_from_dict, reset_phases
+from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import MOTIONS
 
@@ -277,14 +278,14 @@ VALIDATE_TOP = 5
 
 def validation_episodes(mazes: Sequence[Maze]) -> list[tuple[Maze, np.ndarray]]:
     """The fixed validation episodes: each maze once, movers as ``MazeEnv.reset(seed=0)``."""
-    from neatnc_mj.evaluate import episode_phases
-
-    return [(m, episode_phases(m, 0)) for m in mazes]
+    return [(m, reset_phases(m, 0)) for m in mazes]
 
 
 def spec_from_json(stored: dict[str, Any]) -> RunSpec:
     """The ``RunSpec`` of a ``run.json`` (runs from before ``cells`` existed used ``rays``)."""
-    return RunSpec(**{"cells": "rays", **stored["spec"]})
+    from neatnc_mj.runjson import with_old_defaults
+
+    return RunSpec(**with_old_defaults(stored["spec"]))
 
 
 def versions() -> dict[str, str]:
@@ -528,7 +529,9 @@ def generation_phases(seed: int, n_movers: int, generation: int) -> np.ndarray:
 
 
 def _save_checkpoint(files: dict[str, Path], spec: RunSpec, ckpt: dict[str, Any]) -> None:
-    write_json(files["run.json"], {"spec": asdict(spec), "versions": versions()})
+    from neatnc_mj.runjson import write_run_json
+
+    write_run_json(files["run.json"].parent, spec.algo, asdict(spec), versions())
     write_signed_pickle(files["checkpoint.pkl"], ckpt)
     write_json(files["stats.json"], ckpt["history"])
 

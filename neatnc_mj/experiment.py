@@ -32,7 +32,7 @@ from neatnc_mj import algorithms
 from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.errors import NeatncError
 from neatnc_mj.io import write_atomic, write_json
-from neatnc_mj.maze import resolve_maze
+from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
 
 ALGO_NAMES = algorithms.names()

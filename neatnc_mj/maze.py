@@ -192,19 +192,6 @@ def paper_maze(name: str | int) -> Maze:
     )
 
 
-def resolve_maze(name_or_path: str | int | Path) -> Maze:
-    """A paper maze by name or alias, a generated maze by name (``random@SEED[:knobs]``, see
-    ``neatnc_mj.mazegen``), or a maze file by path."""
-    s = str(name_or_path)
-    if s.startswith("random@"):
-        from neatnc_mj.mazegen import generated
-
-        return generated(s)
-    if s.endswith((".json", ".toml")) or Path(s).suffix:
-        return load_maze(s)
-    return paper_maze(s)
-
-
 # ---------------------------------------------------------------- validation
 
 

@@ -20,10 +20,11 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, fields
+from pathlib import Path
 
 import numpy as np
 
-from neatnc_mj.maze import ROBOT_RADIUS, Maze, MazeError, Mover, Wall, resolve_maze
+from neatnc_mj.maze import ROBOT_RADIUS, Maze, MazeError, Mover, Wall, load_maze, paper_maze
 
 SIZE = (8.0, 6.0)
 BORDER = 0.2
@@ -346,6 +347,17 @@ def set_names(spec: str) -> list[str]:
         else:
             out.append(p)
     return out
+
+
+def resolve_maze(name_or_path: str | int | Path) -> Maze:
+    """A paper maze by name or alias, a generated maze by name (``random@SEED[:knobs]``, see
+    ``neatnc_mj.mazegen``), or a maze file by path."""
+    s = str(name_or_path)
+    if s.startswith("random@"):
+        return generated(s)
+    if s.endswith((".json", ".toml")) or Path(s).suffix:
+        return load_maze(s)
+    return paper_maze(s)
 
 
 def maze_set(spec: str) -> list[Maze]:

@@ -34,8 +34,10 @@ from neatnc_mj.io import (
     write_json,
     write_signed_pickle,
 )
-from neatnc_mj.maze import Maze, maze_from_dict, resolve_maze
+from neatnc_mj.maze import Maze, maze_from_dict
+from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
+from neatnc_mj.runjson import with_old_defaults, write_run_json
 
 PAPER = {
     "gamma": 1.0,
@@ -230,7 +232,7 @@ def train_ppo(
             if not isinstance(stored, dict) or stored.get("algo") != "ppo":
                 algo = stored.get("algo", "non-PPO") if isinstance(stored, dict) else "non-PPO"
                 raise PPOError(f"{out} holds a {algo} run, not a PPO run")
-            spec = PPOSpec(**{"cells": "rays", **stored["spec"]})
+            spec = PPOSpec(**with_old_defaults(stored["spec"]))
         except (OSError, ValueError, KeyError, TypeError) as e:
             if isinstance(e, PPOError):
                 raise
@@ -275,7 +277,7 @@ def train_ppo(
         write_json(out / "maze.json", maze.to_dict())
         if train is not None:
             write_json(out / "mazes.json", [m.to_dict() for m in train])
-        write_json(out / "run.json", {"algo": "ppo", "spec": asdict(spec), "versions": versions()})
+        write_run_json(out, "ppo", asdict(spec), versions())
 
     import torch
 

@@ -15,12 +15,10 @@ from typing import TYPE_CHECKING, Any
 
 from neatnc_mj import algorithms
 from neatnc_mj.errors import NeatncError
+from neatnc_mj.runjson import with_old_defaults
 
 if TYPE_CHECKING:  # the command line starts without importing mujoco
     from neatnc_mj.maze import Maze
-
-OLD_SPEC_DEFAULTS = {"cells": "rays", "radar_range": 1.0}
-"""What runs made before these options existed were made with (the ray fan, 1 m)."""
 
 
 class RunFolderError(NeatncError, ValueError):
@@ -42,7 +40,7 @@ def read_spec(p: Path) -> tuple[str, dict[str, Any]]:
     """The algorithm and the spec of the run in ``p`` (``run.json``, older formats mapped)."""
     try:
         stored = json.loads((p / "run.json").read_text())
-        spec = {**OLD_SPEC_DEFAULTS, **stored["spec"]}
+        spec = with_old_defaults(stored["spec"])
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise RunFolderError(f"{p}/run.json cannot be read: {e}") from None
     algo = stored.get("algo", spec.get("algo"))

@@ -19,11 +19,15 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from neatnc_mj.cli import UserError
+from neatnc_mj.errors import NeatncError
 
 KEY_SPACE, KEY_RIGHT, KEY_LEFT = 32, 262, 263
 """GLFW key codes."""
 PATH_RGBA = np.array([1.0, 0.55, 0.1, 1.0], dtype=np.float32)
+
+
+class ViewerError(NeatncError, ValueError):
+    """No display, a bad option, or a viewer that cannot open: printed as one line."""
 
 
 def has_display() -> bool:
@@ -31,8 +35,8 @@ def has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
-def _no_display(run: str | Path) -> UserError:
-    return UserError(
+def _no_display(run: str | Path) -> ViewerError:
+    return ViewerError(
         f"no display to open the viewer on (DISPLAY is not set); for a video of the run use "
         f"`neatnc render {run} --out best.mp4`"
     )
@@ -119,12 +123,12 @@ def view(
 ) -> None:
     """Open the viewer on ``run``'s winner until the window is closed (or ``seconds`` pass)."""
     if not speed > 0:
-        raise UserError(f"--speed must be > 0, got {speed}")
+        raise ViewerError(f"--speed must be > 0, got {speed}")
     if not has_display():
         raise _no_display(run)
-    from neatnc_mj.cli_render import winner_trace
     from neatnc_mj.runfolder import load_run
     from neatnc_mj.sim import settled_state
+    from neatnc_mj.traces import winner_trace
     from neatnc_mj.world import GROUP_MARKER, MOVER_HEIGHT, build_model
 
     info = load_run(run)
@@ -142,7 +146,7 @@ def view(
         )
     except Exception as e:  # noqa: BLE001 (GLFW cannot open a window on this display)
         msg = f"cannot open the viewer window: {e}; try `neatnc render {run}`"
-        raise UserError(msg) from None
+        raise ViewerError(msg) from None
     with viewer:
         viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
         viewer.cam.fixedcamid = m.camera("top").id

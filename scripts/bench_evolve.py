@@ -34,7 +34,7 @@ _FIRST_USE = """
 import time
 t0 = time.perf_counter()
 import numpy as np
-from neatnc_mj.maze import resolve_maze
+from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.sim import Simulator
 t1 = time.perf_counter()
 with Simulator(resolve_maze("smaze"), 2) as sim:
@@ -59,7 +59,7 @@ def bare_physics(steps: int) -> float:
     """Seconds for ``steps`` bare ``mj_step`` of the robot in the S maze (in a worker)."""
     import mujoco
 
-    from neatnc_mj.maze import resolve_maze
+    from neatnc_mj.mazegen import resolve_maze
     from neatnc_mj.world import build_model
 
     m = build_model(resolve_maze("smaze"))

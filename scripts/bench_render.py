@@ -16,7 +16,8 @@ import numpy as np
 
 from neatnc_mj import render as R
 from neatnc_mj.episode import Trace
-from neatnc_mj.maze import Maze, resolve_maze
+from neatnc_mj.maze import Maze
+from neatnc_mj.mazegen import resolve_maze
 
 EPISODE = 1000
 

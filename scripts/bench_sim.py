@@ -11,7 +11,7 @@ import time
 import mujoco
 import numpy as np
 
-from neatnc_mj.maze import resolve_maze
+from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.sim import Simulator
 
 

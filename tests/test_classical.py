@@ -13,7 +13,7 @@ import pytest
 from neatnc_mj import algorithms, classical, evolve, experiment, report, stats
 from neatnc_mj.cells import N_CELLS, PLACE
 from neatnc_mj.cli import main
-from neatnc_mj.maze import resolve_maze
+from neatnc_mj.mazegen import resolve_maze
 
 
 def cells(border=(), goal_cell=None, bearing=0.0) -> list[float]:

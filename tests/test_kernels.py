@@ -27,7 +27,7 @@ from neatnc_mj import cells, kernels
 from neatnc_mj import fitness as fit
 from neatnc_mj.episode import evaluate
 from neatnc_mj.evolve import make_net
-from neatnc_mj.maze import resolve_maze
+from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.popnet import PopulationNet
 from neatnc_mj.sim import Simulator
 

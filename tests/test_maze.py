@@ -14,9 +14,9 @@ from neatnc_mj.maze import (
     Wall,
     load_maze,
     paper_maze,
-    resolve_maze,
     save_maze,
 )
+from neatnc_mj.mazegen import resolve_maze
 
 # reference.md, screen px: borders, inner walls (x0, x1, y0, y1), goal, see zone (x, y, w, h)
 BORDERS = [(-10, 790, 0, 20), (-10, 790, 580, 600), (0, 20, -10, 590), (780, 800, -10, 590)]

@@ -12,8 +12,16 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from neatnc_mj.cli import main
-from neatnc_mj.maze import ROBOT_RADIUS, Maze, MazeError, Wall, load_maze, resolve_maze
-from neatnc_mj.mazegen import MIN_CORRIDOR, Knobs, generate, maze_set, reachable, same_maze
+from neatnc_mj.maze import ROBOT_RADIUS, Maze, MazeError, Wall, load_maze
+from neatnc_mj.mazegen import (
+    MIN_CORRIDOR,
+    Knobs,
+    generate,
+    maze_set,
+    reachable,
+    resolve_maze,
+    same_maze,
+)
 
 KNOBS = [Knobs(), Knobs(cols=6, rows=4), Knobs(cols=2, rows=1), Knobs(loops=0.5, movers=3)]
 

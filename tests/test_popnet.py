@@ -13,7 +13,7 @@ from neat.nn import FeedForwardNetwork
 
 from neatnc_mj.episode import evaluate
 from neatnc_mj.evolve import load_config, make_net
-from neatnc_mj.maze import resolve_maze
+from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.popnet import PopulationNet, supported
 
 

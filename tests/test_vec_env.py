@@ -65,3 +65,36 @@ def test_ppo_trains_on_many_envs(tmp_path: Path) -> None:
     with pytest.raises(PPOError, match="--envs must be >= 1 and divide"):
         train_ppo(PPOSpec("dynamic", envs=3), tmp_path / "bad")
     assert not (tmp_path / "bad").exists()
+
+
+def test_vec_env_renders_every_robot_as_its_own_env_does(tmp_path: Path) -> None:
+    n, seed, size = 2, 4, {"width": 64, "height": 48}
+    venv = MazeVecEnv("dynamic", n, render_mode="rgb_array", **size)
+    envs = [MazeEnv("dynamic", render_mode="rgb_array", **size) for _ in range(n)]
+    venv.seed(seed)
+    venv.reset()
+    for i, e in enumerate(envs):
+        e.reset(seed=seed + i)
+    a = np.array([[1.0, 1.0], [-1.0, 0.5]])  # the two robots part ways
+    for _ in range(5):
+        venv.step(a)
+        for i, e in enumerate(envs):
+            e.step(a[i])
+    frames = venv.get_images()
+    assert [f.shape for f in frames] == [(48, 64, 3)] * n
+    for f, e in zip(frames, envs, strict=True):
+        np.testing.assert_array_equal(f, e.render())
+    assert not np.array_equal(frames[0], frames[1])
+    tiled = venv.render()  # SB3 tiles the robots' frames
+    assert tiled.shape == (96, 64, 3)  # one column of two
+    with pytest.raises(ValueError, match="render_mode"):
+        MazeVecEnv("dynamic", 1, render_mode="human")
+    pytest.importorskip("moviepy", reason="SB3's VecVideoRecorder needs moviepy")
+    from stable_baselines3.common.vec_env import VecVideoRecorder
+
+    rec = VecVideoRecorder(venv, str(tmp_path), lambda step: step == 0, video_length=3)
+    rec.reset()
+    for _ in range(4):
+        rec.step(a)
+    rec.close()
+    assert list(tmp_path.glob("*.mp4"))

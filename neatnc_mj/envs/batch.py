@@ -18,7 +18,8 @@ from gymnasium import spaces
 from neatnc_mj import fitness as fit
 from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.envs.maze_env import cells_space
-from neatnc_mj.maze import Maze, draw_phases, resolve_maze
+from neatnc_mj.maze import Maze, draw_phases
+from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Simulator, State
 

@@ -37,14 +37,22 @@ class MazeVecEnv(VecEnv):
         cells: str = DEFAULT_CELLS,
         radar_range: float = RADAR_RANGE,
         fitness: str = "paper",
+        render_mode: str | None = None,
+        width: int = 320,
+        height: int = 240,
+        camera: str = "top",
     ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.batch = RobotBatch(
             maze, n_envs, observation, max_episode_steps, cells, radar_range, fitness
         )
         self.maze, self.observation = self.batch.maze, observation
         self.max_episode_steps = max_episode_steps
         self.sim = self.batch.sim
-        self.render_mode = None
+        self._render_opts = {"width": width, "height": height, "camera": camera}
+        self._renderer: Any = None
+        self.render_mode = render_mode  # VecEnv.__init__ reads it through get_attr
         super().__init__(n_envs, observation_space(observation), ACTION_SPACE)
         self._actions: np.ndarray | None = None
         self._t0 = time.perf_counter()
@@ -87,7 +95,29 @@ class MazeVecEnv(VecEnv):
             obs[ended] = b.obs(b.reset(ended))[ended]
         return obs, out.reward.astype(np.float32), dones, infos
 
+    def get_images(self) -> list[np.ndarray | None]:
+        """One RGB frame per robot (``render_mode="rgb_array"``), each with its own movers;
+        SB3's ``render()`` tiles them and ``VecVideoRecorder`` records that."""
+        if self.render_mode != "rgb_array":
+            return [None for _ in range(self.num_envs)]
+        if self.batch.state is None:
+            raise RuntimeError("call reset() before render()")
+        from neatnc_mj.render import MazeRenderer
+
+        if self._renderer is None:
+            o = self._render_opts
+            self._renderer = MazeRenderer(self.maze, width=o["width"], height=o["height"])
+        s, frames = self.batch.state, []
+        for i in range(self.num_envs):
+            movers = s.movers[i] if s.movers.ndim == 3 else s.movers
+            self._renderer.set_pose(s.pose[i], movers)
+            frames.append(self._renderer.render(camera=self._render_opts["camera"]))
+        return frames
+
     def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
         self.batch.close()
 
     # SB3's VecEnv interface over attributes: one object holds every env.
