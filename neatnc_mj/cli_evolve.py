@@ -65,6 +65,8 @@ def cmd_evolve(args: argparse.Namespace) -> None:
             mazes_per_generation=args.mazes_per_generation,
             fitness=args.fitness,
             validation_mazes=args.validation_mazes,
+            curriculum_mazes=args.curriculum_mazes,
+            curriculum_generations=args.curriculum_generations,
         )
         name = "multi" if args.train_mazes else Path(str(args.maze)).stem
         out = Path(args.out or f"runs/{args.algo}-{name}-s{args.seed}")
@@ -161,6 +163,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="K",
         help="with --train-mazes: every generation each genome drives the same K mazes drawn "
         "from the set, its fitness the mean of its K episodes (default 1)",
+    )
+    s.add_argument(
+        "--curriculum-mazes",
+        metavar="SET",
+        help="with --train-mazes: a set the first G generations draw their mazes from instead "
+        "(e.g. small ones: random:30@0:cols=2:rows=2:movers=1)",
+    )
+    s.add_argument(
+        "--curriculum-generations",
+        type=int,
+        default=0,
+        metavar="G",
+        help="generations on --curriculum-mazes before --train-mazes (0: no curriculum)",
     )
     s.add_argument(
         "--validation-mazes",

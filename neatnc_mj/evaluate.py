@@ -29,10 +29,12 @@ def training_mazes(run: Path | None, spec: dict[str, Any]) -> list[Maze]:
     if run is None or algorithms.get(spec["algo"]).family == "classical":
         return []
     if spec.get("train_mazes"):
-        if (run / "mazes.json").is_file():
-            data = json.loads((run / "mazes.json").read_text())
-            return [maze_from_dict(d, str(run / "mazes.json")) for d in data]
-        return maze_set(spec["train_mazes"])
+        out = []
+        for name in ("mazes.json", "curriculum.json"):  # a curriculum's mazes were trained in too
+            if (run / name).is_file():
+                data = json.loads((run / name).read_text())
+                out += [maze_from_dict(d, str(run / name)) for d in data]
+        return out or maze_set(spec["train_mazes"])
     return [maze_from_dict(json.loads((run / "maze.json").read_text()), str(run / "maze.json"))]
 
 

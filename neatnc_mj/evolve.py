@@ -260,6 +260,10 @@ class RunSpec:
     mazes_per_generation: int = 1
     fitness: str = "paper"
     """``paper`` or ``geodesic`` (``neatnc_mj.fitness.FITNESSES``)."""
+    curriculum_mazes: str | None = None
+    """With ``train_mazes``: a set (smaller mazes, say) that the first ``curriculum_generations``
+    generations draw their mazes from instead."""
+    curriculum_generations: int = 0
     validation_mazes: str | None = None
     """A maze set that picks the winner: every generation its ``VALIDATE_TOP`` best genomes drive
     in each of these mazes (one fixed mover draw each), and the winner is the genome with the
@@ -325,7 +329,7 @@ def version_note(run: str | Path) -> str:
 
 def _run_files(out: Path) -> dict[str, Path]:
     names = ("run.json", "maze.json", "config.ini", "checkpoint.pkl", "stats.json", "result.json")
-    names += ("mazes.json", "validation.json")
+    names += ("mazes.json", "validation.json", "curriculum.json")
     return {n: out / n for n in names}
 
 
@@ -416,12 +420,30 @@ def _evolve(
             raise EvolveError("--mazes-per-generation needs --train-mazes")
         else:
             maze = resolve_maze(spec.maze)
+        cur = None
+        if spec.curriculum_mazes or spec.curriculum_generations:
+            from neatnc_mj.mazegen import maze_set
+
+            if not (spec.curriculum_mazes and train is not None):
+                raise EvolveError("--curriculum-mazes needs --train-mazes and the other way round")
+            if not 1 <= spec.curriculum_generations < spec.generations:
+                raise EvolveError(
+                    "--curriculum-generations must be between 1 and --generations - 1 (then "
+                    f"--train-mazes), got {spec.curriculum_generations}"
+                )
+            cur = maze_set(spec.curriculum_mazes)
+            if spec.mazes_per_generation > len(cur):
+                raise EvolveError(
+                    f"--mazes-per-generation {spec.mazes_per_generation} is more than the "
+                    f"{len(cur)} mazes of --curriculum-mazes"
+                )
         val = None
         if spec.validation_mazes:
             from neatnc_mj.mazegen import maze_set, same_maze
 
             val = maze_set(spec.validation_mazes)
-            seen = [v.name for v in val if any(same_maze(v, t) for t in train or [maze])]
+            trained = [*(train or [maze]), *(cur or [])]
+            seen = [v.name for v in val if any(same_maze(v, t) for t in trained)]
             if seen:
                 raise EvolveError(
                     f"--validation-mazes: {', '.join(seen[:3])}{' ...' if len(seen) > 3 else ''} "
@@ -447,6 +469,8 @@ def _evolve(
             write_json(files["mazes.json"], [m.to_dict() for m in train])
         if val is not None:
             write_json(files["validation.json"], [m.to_dict() for m in val])
+        if cur is not None:
+            write_json(files["curriculum.json"], [m.to_dict() for m in cur])
         ckpt = None
     cfg = load_config(spec.algo, files["config.ini"], spec.pop)
     if ckpt is None:
@@ -553,6 +577,9 @@ def _loop(
     world.bit_generator.state = ckpt["world"]
     evaluator = Evaluator(maze, spec.algo, str(files["config.ini"]), workers, spec.options)
     train = train_set(files["mazes.json"].parent) if spec.train_mazes else None
+    cur = None
+    if spec.curriculum_mazes:
+        cur = train_set(files["curriculum.json"].parent, "curriculum.json")
     val = None
     if spec.validation_mazes:
         val = validation_episodes(train_set(files["validation.json"].parent, "validation.json"))
@@ -573,8 +600,9 @@ def _loop(
                 res = evaluator(genomes, phases)
                 chosen, per_maze = None, None
             else:  # the same K mazes for every genome, its fitness the mean of its episodes
-                pick = mrng.choice(len(train), spec.mazes_per_generation, replace=False)
-                chosen = [train[int(i)] for i in pick]
+                now = cur if cur is not None and gen < spec.curriculum_generations else train
+                pick = mrng.choice(len(now), spec.mazes_per_generation, replace=False)
+                chosen = [now[int(i)] for i in pick]
                 phases = [draw_phases(world, len(m.movers)) for m in chosen]
                 per_maze = evaluator.many(genomes, list(zip(chosen, phases, strict=True)))
                 res = mean_result(per_maze)
@@ -627,9 +655,16 @@ def _loop(
             )
             last = solved or gen + 1 >= spec.generations
             if not last:
-                pop.population = pop.reproduction.reproduce(
-                    cfg, pop.species, cfg.pop_size, pop.generation
-                )
+                try:
+                    pop.population = pop.reproduction.reproduce(
+                        cfg, pop.species, cfg.pop_size, pop.generation
+                    )
+                except RuntimeError as e:  # neat-python: the species' minima exceed the pop
+                    raise EvolveError(
+                        f"neat-python cannot breed generation {gen + 1}: {e} Give a larger "
+                        "--pop, or a smaller min_species_size or compatibility_threshold in "
+                        "the config"
+                    ) from None
                 if not pop.species.species:
                     if not cfg.reset_on_extinction:
                         raise EvolveError(
@@ -712,6 +747,14 @@ def _finish(
             {
                 "train_mazes": spec.train_mazes,
                 "mazes_per_generation": spec.mazes_per_generation,
+                **(
+                    {
+                        "curriculum_mazes": spec.curriculum_mazes,
+                        "curriculum_generations": spec.curriculum_generations,
+                    }
+                    if spec.curriculum_mazes
+                    else {}
+                ),
                 "winner_mazes": best.get("mazes"),
                 "winner_per_maze": best.get("per_maze"),
             }
@@ -787,6 +830,8 @@ def load_winner(run: str | Path) -> dict[str, Any]:
     w = {"net": net, "fitness": float(meta["fitness"]), "generation": gen}
     if spec.train_mazes:  # its K mazes of that generation, each with its phases
         by_name = {m.name: m for m in train_set(out)}
+        if spec.curriculum_mazes:  # the winner may come from a curriculum generation
+            by_name |= {m.name: m for m in train_set(out, "curriculum.json")}
         st = stats[gen] if gen < len(stats) else {}
         if "mazes" not in st or any(n not in by_name for n in st["mazes"]):
             raise EvolveError(f"{out / 'stats.json'} does not say the winner's mazes")

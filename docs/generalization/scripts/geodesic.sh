@@ -2,14 +2,16 @@
 # Generalisation, issue 24's levers: NEAT-NC with the geodesic fitness (progress along the maze),
 # everything else as the pilot (30 training mazes, K = 3 per generation, paper budget), evaluated
 # on the same 100 held-out mazes and the paper's three. K=, POP=, GENS= change the recipe, VAL=1
-# picks the winner on 20 validation mazes (--validation-mazes random:20@500:movers=1) (the
-# folder's name says which: neat-nc-geo[-kK][-pPOP][-gGENS][-v]-sS); SEEDS= picks seeds.
+# picks the winner on 20 validation mazes (--validation-mazes random:20@500:movers=1), M=N trains
+# in the same 30 mazes with N movers each instead of one (the folder's name says which:
+# neat-nc-geo[-kK][-pPOP][-gGENS][-v][-mN]-sS); SEEDS= picks seeds.
 # Resumable; one core per shell.
 cd "$(dirname "$0")/../../.." && { [ ! -f .venv/bin/activate ] || . .venv/bin/activate; }
-TRAIN="random:30@0:movers=1"; HELD="random:100@1000:movers=1"
+M=${M:-1}; TRAIN="random:30@0:movers=$M"; HELD="random:100@1000:movers=1"
 K=${K:-3}; POP=${POP:-50}; GENS=${GENS:-10}; VALSET="random:20@500:movers=1"
 TAG=""; [ "$K" = 3 ] || TAG="$TAG-k$K"; [ "$POP" = 50 ] || TAG="$TAG-p$POP"; [ "$GENS" = 10 ] || TAG="$TAG-g$GENS"
 EXTRA=(); [ -z "$VAL" ] || { TAG="$TAG-v"; EXTRA=(--validation-mazes "$VALSET"); }
+[ "$M" = 1 ] || TAG="$TAG-m$M"
 for s in ${SEEDS:-0 1 2 3 4}; do
   d=runs/gen/neat-nc-geo$TAG-s$s
   [ -f $d/result.json ] || neatnc evolve --algo neat-nc --fitness geodesic --train-mazes "$TRAIN" \
