@@ -74,6 +74,30 @@ def pct(k: int, n: int) -> str:
     return f"{k}/{n} = {k / n:.0%} ({lo:.0%}-{hi:.0%})"
 
 
+def without_movers(root: Path) -> str:
+    """Per recipe, success in the same held-out mazes without their mover
+    (``eval-held-nomovers.json``) beside success with it, for the runs that have both."""
+    lines = [
+        "| trained | seeds | with the mover | without it | per seed without |",
+        "|---|---|---|---|---|",
+    ]
+    rows: dict[str, list] = defaultdict(list)
+    for d in sorted(root.iterdir()):
+        m = re.fullmatch(r"(.+)-s(\d+)", d.name)
+        if m and (d / "eval-held-nomovers.json").is_file() and (d / "eval-held.json").is_file():
+            rows[m.group(1)].append(
+                [json.loads((d / f).read_text())["overall"] for f in
+                 ("eval-held.json", "eval-held-nomovers.json")]
+            )  # fmt: skip
+    for algo in order(rows):
+        w, wo = zip(*rows[algo], strict=True)
+        k1, n1 = sum(o["successes"] for o in w), sum(o["episodes"] for o in w)
+        k2, n2 = sum(o["successes"] for o in wo), sum(o["episodes"] for o in wo)
+        per = ", ".join(f"{o['success_rate']:.0%}" for o in wo)
+        lines.append(f"| {label(algo)} | {len(w)} | {pct(k1, n1)} | {pct(k2, n2)} | {per} |")
+    return "\n".join(lines) if rows else ""
+
+
 def tables(runs: dict[str, list]) -> str:
     lines = [
         "| trained | seeds | held-out success (95% CI) | per seed | mean fitness "
@@ -117,10 +141,10 @@ def tables(runs: dict[str, list]) -> str:
 
 def pictures(runs: dict[str, list], out: Path, n: int = 6) -> list[Path]:
     """The ``n`` best and ``n`` worst held-out episodes of each algorithm's best run."""
-    from neatnc_mj.cli_render import load_run
     from neatnc_mj.evaluate import evaluate_run
     from neatnc_mj.mazegen import maze_set
     from neatnc_mj.mazeplot import grid_png
+    from neatnc_mj.runfolder import load_run
 
     written = []
     out.mkdir(parents=True, exist_ok=True)
@@ -153,6 +177,9 @@ def main() -> None:
     a = p.parse_args()
     runs = load(a.runs)
     print(tables(runs))
+    extra = without_movers(a.runs)
+    if extra:
+        print("\n" + extra)
     if a.png:
         for w in pictures(runs, a.png):
             print(f"wrote {w}")
