@@ -9,7 +9,6 @@ from pathlib import Path
 from typing import Any
 
 from neatnc_mj.cli_args import (
-    UserError,
     add_fitness_arg,
     add_sensing_args,
     add_tensorboard_arg,
@@ -46,7 +45,7 @@ def _summary(result: dict[str, Any], out: Path) -> str:
 def cmd_evolve(args: argparse.Namespace) -> None:
     from tqdm import tqdm
 
-    from neatnc_mj.evolve import EvolveError, Progress, RunSpec, evolve
+    from neatnc_mj.evolve import Progress, RunSpec, evolve
 
     if args.resume:
         out = Path(args.resume)
@@ -102,8 +101,6 @@ def cmd_evolve(args: argparse.Namespace) -> None:
             tensorboard=args.tensorboard,
             trust_checkpoint=args.trust_checkpoint,
         )
-    except EvolveError as e:
-        raise UserError(str(e)) from None
     finally:
         for bar in bars:
             bar.close()
@@ -115,12 +112,9 @@ def cmd_evolve(args: argparse.Namespace) -> None:
 
 
 def cmd_replay(args: argparse.Namespace) -> None:
-    from neatnc_mj.evolve import EvolveError, replay
+    from neatnc_mj.evolve import replay
 
-    try:
-        r = replay(args.run)
-    except EvolveError as e:
-        raise UserError(str(e)) from None
+    r = replay(args.run)
     terms = ", ".join(f"{k} {v:.1f}" for k, v in r["terms"].items())
     for name, m in zip(r.get("mazes", []), r.get("per_maze", []), strict=True):
         print(

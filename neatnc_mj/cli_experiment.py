@@ -36,7 +36,6 @@ def cmd_experiment(args: argparse.Namespace) -> None:
 
     from neatnc_mj.experiment import (
         Budget,
-        ExperimentError,
         Progress,
         plan,
         run_experiment,
@@ -104,8 +103,6 @@ def cmd_experiment(args: argparse.Namespace) -> None:
             retries=args.retries,
             on_progress=on_progress,
         )
-    except ExperimentError as e:
-        raise UserError(str(e)) from None
     finally:
         signal.signal(signal.SIGTERM, previous)
         for bar in bars:
@@ -128,23 +125,20 @@ def cmd_report(args: argparse.Namespace) -> None:
     root = Path(args.results)
     out = check_out_file(args.out, (".md",), "--out") if args.out else root / "report.md"
     videos: dict[str, Path] = {}
-    try:
-        if args.videos:
-            from neatnc_mj.cli_render import render_run
+    if args.videos:
+        from neatnc_mj.cli_render import render_run
 
-            if not root.is_dir():
-                raise ReportError(f"{root} is not a folder: give the --out folder of an experiment")
-            for row in best_runs(load_rows(root)):
-                video = out.parent / "videos" / f"{row['key']}.mp4"
-                if not video.is_file():
-                    video.parent.mkdir(parents=True, exist_ok=True)
-                    print(f"rendering {video} (best {row['algo']} run on {row['maze']})")
-                    # one run that re-simulates a little otherwise here warns, and the rest go on
-                    render_run(root / row["run"], video, progress=not args.quiet, strict=False)
-                videos[row["key"]] = video
-        path = write_report(root, out, videos)
-    except ReportError as e:
-        raise UserError(str(e)) from None
+        if not root.is_dir():
+            raise ReportError(f"{root} is not a folder: give the --out folder of an experiment")
+        for row in best_runs(load_rows(root)):
+            video = out.parent / "videos" / f"{row['key']}.mp4"
+            if not video.is_file():
+                video.parent.mkdir(parents=True, exist_ok=True)
+                print(f"rendering {video} (best {row['algo']} run on {row['maze']})")
+                # one run that re-simulates a little otherwise here warns, and the rest go on
+                render_run(root / row["run"], video, progress=not args.quiet, strict=False)
+            videos[row["key"]] = video
+    path = write_report(root, out, videos)
     print(f"wrote {path}")
 
 

@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 from neatnc_mj.cli_args import (
-    UserError,
     add_fitness_arg,
     add_sensing_args,
     add_tensorboard_arg,
@@ -18,7 +17,7 @@ from neatnc_mj.cli_args import (
 def cmd_train_ppo(args: argparse.Namespace) -> None:
     from tqdm import tqdm
 
-    from neatnc_mj.ppo import PPOError, PPOSpec, train_ppo
+    from neatnc_mj.ppo import PPOSpec, train_ppo
 
     if args.resume:
         out, spec = Path(args.resume), None
@@ -63,8 +62,6 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
             tensorboard=args.tensorboard,
             trust_checkpoint=args.trust_checkpoint,
         )
-    except PPOError as e:
-        raise UserError(str(e)) from None
     finally:
         for b in bars:
             b.close()

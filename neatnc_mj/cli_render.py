@@ -66,7 +66,6 @@ def render_run(
     from neatnc_mj.render import (
         CAMERAS,
         MazeRenderer,
-        RenderError,
         check_size,
     )
 
@@ -86,15 +85,10 @@ def render_run(
         raise UserError(f"--stride must be a whole number >= 1, got {stride!r}")
     if not fps > 0:
         raise UserError(f"--fps must be > 0, got {fps!r}")
-    try:
-        check_size(width, height)
-    except RenderError as e:
-        raise UserError(str(e)) from None
+    check_size(width, height)
     info = load_run(run)
-    try:  # fail on a missing OpenGL backend before any simulation
-        MazeRenderer(info.maze, width=16, height=16).close()
-    except RenderError as e:
-        raise UserError(str(e)) from None
+    # fail on a missing OpenGL backend before any simulation
+    MazeRenderer(info.maze, width=16, height=16).close()
     if "mazes" in info.winner:  # a multi-maze run: one video (and map) per maze
         jobs = list(zip(info.winner["mazes"], multi_traces(info, strict), strict=True))
         others: list[Trace] = []
@@ -130,32 +124,29 @@ def _draw(
     population: bool,
     progress: bool,
 ) -> list[Path]:
-    from neatnc_mj.render import RenderError, render_map, render_video
+    from neatnc_mj.render import render_map, render_video
 
     written = []
-    try:
-        if video is not None:
-            render_video(
-                maze,
-                trace,
-                video,
-                camera=camera,
-                fps=fps,
-                stride=stride,
-                width=width,
-                height=height,
-                others=others if population else (),
-                shadows=shadows,
-                antialias=antialias,
-                wrap=_progress(video, progress),
-            )
-            written.append(video)
-        if mp_map is not None:
-            w, h = min(2 * width, 4096), min(2 * height, 4096)
-            render_map(maze, trace, mp_map, others=others, width=w, height=h, shadows=shadows)
-            written.append(mp_map)
-    except RenderError as e:
-        raise UserError(str(e)) from None
+    if video is not None:
+        render_video(
+            maze,
+            trace,
+            video,
+            camera=camera,
+            fps=fps,
+            stride=stride,
+            width=width,
+            height=height,
+            others=others if population else (),
+            shadows=shadows,
+            antialias=antialias,
+            wrap=_progress(video, progress),
+        )
+        written.append(video)
+    if mp_map is not None:
+        w, h = min(2 * width, 4096), min(2 * height, 4096)
+        render_map(maze, trace, mp_map, others=others, width=w, height=h, shadows=shadows)
+        written.append(mp_map)
     return written
 
 
