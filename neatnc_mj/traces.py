@@ -58,61 +58,48 @@ def _mismatch(message: str, strict: bool, run: Path | None = None) -> None:
     warnings.warn(message + " (drawn anyway)", stacklevel=3)
 
 
+def _checked(info: RunInfo, got: float, want: float, what: str, strict: bool, rtol=0.0) -> None:
+    """A re-simulated fitness ``got`` against the stored ``want``: a mismatch raises (or warns)."""
+    if not abs(got - want) <= max(FITNESS_TOL, rtol * abs(want)):
+        _mismatch(
+            f"{info.path}: {what} now scores {got!r}, the run stored {want!r}; the code or the "
+            "run's files changed, so a video would not show the scored episode",
+            strict,
+            info.path,
+        )
+
+
 def winner_trace(info: RunInfo, strict: bool = True) -> Trace:
     """Re-simulate a run's winner with its movers; its trace, checked against its fitness (a
     mismatch raises, or with ``strict=False`` warns: another CPU can round one run otherwise)."""
     from neatnc_mj.episode import Trace
-    from neatnc_mj.evolve import evaluate_nets
 
-    algo = info.spec["algo"]
-    w = info.winner
+    algo, w = info.spec["algo"], info.winner
+    family = algorithms.get(algo).family
     if "mazes" in w:  # a multi-maze run: its episode in the first of its mazes
         return multi_traces(info, strict)[0]
-    if algorithms.get(algo).family == "classical":
+    if family == "classical":
         from neatnc_mj.baseline import drive
 
         res = drive(algo, info.maze, int(info.spec["seed"]), record=True, **_options(info.spec))
-        got, want = float(res.fitness[0]), float(w["fitness"])
-        if not abs(got - want) <= FITNESS_TOL:
-            _mismatch(
-                f"{info.path}: the controller now scores {got!r}, the run stored {want!r}; the "
-                "code changed, so a video would not show the scored episode",
-                strict,
-                info.path,
-            )
+        _checked(info, float(res.fitness[0]), float(w["fitness"]), "the controller", strict)
         return res.traces[0]
-    if algo == "ppo":
+    if family == "ppo":
         from neatnc_mj.ppo import load_model, run_policy
 
         trace = Trace()
-        ep = run_policy(
-            load_model(info.path),
-            info.maze,
-            info.spec["observation"],
-            info.spec["seed"],
-            trace,
-            sensing=_sensing(info.spec),
-        )
-        got, want = float(ep["fitness"]), float(w["fitness"])
-        if not abs(got - want) <= max(FITNESS_TOL, POLICY_RTOL * abs(want)):
-            _mismatch(
-                f"{info.path}: the deterministic policy now scores {got!r}, the run stored "
-                f"{want!r}; a video would not show the scored episode",
-                strict,
-                info.path,
-            )
+        model = load_model(info.path)
+        sensing = _sensing(info.spec)
+        spec = info.spec
+        ep = run_policy(model, info.maze, spec["observation"], spec["seed"], trace, sensing=sensing)
+        what = "the deterministic policy"
+        _checked(info, float(ep["fitness"]), float(w["fitness"]), what, strict, POLICY_RTOL)
         return trace
-    res = evaluate_nets(
-        info.maze, algo, [w["net"]], w["phases"], record=[0], options=_options(info.spec)
-    )
-    got, want = float(res.fitness[0]), float(w["fitness"])
-    if not abs(got - want) <= FITNESS_TOL:
-        _mismatch(
-            f"{info.path}: the re-simulated winner scores {got!r}, the run stored {want!r}; "
-            "the code or the run's files changed, so a video would not show the scored episode",
-            strict,
-            info.path,
-        )
+    from neatnc_mj.evolve import evaluate_nets
+
+    opts = _options(info.spec)
+    res = evaluate_nets(info.maze, algo, [w["net"]], w["phases"], record=[0], options=opts)
+    _checked(info, float(res.fitness[0]), float(w["fitness"]), "the re-simulated winner", strict)
     return res.traces[0]
 
 
