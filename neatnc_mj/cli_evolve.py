@@ -100,6 +100,8 @@ def cmd_evolve(args: argparse.Namespace) -> None:
             on_generation=on_generation,
             tensorboard=args.tensorboard,
             trust_checkpoint=args.trust_checkpoint,
+            backend=args.backend,
+            address=args.address,
         )
     finally:
         for bar in bars:
@@ -191,7 +193,20 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--workers",
         type=int,
         default=os.cpu_count(),
-        help=f"evaluation processes (default: all {os.cpu_count()} cores)",
+        help=f"evaluation processes, or Ray tasks per generation (default: all {os.cpu_count()} "
+        "cores)",
+    )
+    s.add_argument(
+        "--backend",
+        default="local",
+        choices=["local", "ray"],
+        help="evaluate each generation on local processes or as Ray tasks, the same result bit "
+        "for bit (ray: the same setup as experiment --backend ray)",
+    )
+    s.add_argument(
+        "--address",
+        help="with --backend ray: the cluster to join (its nodes must see the run folder); "
+        "default a local Ray instance",
     )
     s.add_argument("--resume", metavar="RUN", help="continue the run in folder RUN")
     add_trust_arg(s)

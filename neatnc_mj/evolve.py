@@ -187,8 +187,13 @@ def merge(parts: Sequence[EpisodeResult]) -> EpisodeResult:
     )
 
 
+BACKENDS = ("local", "ray")
+
+
 class Evaluator:
-    """Evaluates a population in physics, split over ``workers`` processes."""
+    """Evaluates a population in physics, split in ``workers`` chunks: over local processes, or
+    over Ray (``backend="ray"``: tasks on the cluster at ``address``, or on a local instance),
+    equal bit for bit (a genome's episode does not depend on where or beside whom it runs)."""
 
     def __init__(
         self,
@@ -197,12 +202,28 @@ class Evaluator:
         config_path: str,
         workers: int = 1,
         options: dict[str, Any] | None = None,
+        backend: str = "local",
+        address: str | None = None,
     ) -> None:
         if workers < 1:
             raise EvolveError(f"--workers must be at least 1, got {workers}")
+        if backend not in BACKENDS:
+            raise EvolveError(f"--backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+        if address is not None and backend != "ray":
+            raise EvolveError("--address is for --backend ray")
         self.maze, self.algo, self.config_path, self.workers = maze, algo, config_path, workers
         self.options = options or {}
-        self._pool = mp.get_context("spawn").Pool(workers) if workers > 1 else None
+        self._pool = self._ray = None
+        if backend == "ray":
+            from neatnc_mj.raysetup import ray_session
+
+            state = random.getstate()  # Ray draws from Python's random; neat-python breeds with it
+            self._ray_ctx = ray_session(address, workers)
+            ray = self._ray_ctx.__enter__()
+            self._ray = (ray, ray.remote(num_cpus=1)(_eval_task))
+            random.setstate(state)
+        elif workers > 1:
+            self._pool = mp.get_context("spawn").Pool(workers)
 
     def __call__(
         self, genomes: Sequence[Any], phases: np.ndarray, maze: Maze | None = None
@@ -222,7 +243,12 @@ class Evaluator:
             for maze, ph in episodes
             for c in chunks
         ]
-        if self._pool is None:
+        if self._ray is not None:
+            ray, remote = self._ray
+            state = random.getstate()
+            done = ray.get([remote.remote(t) for t in tasks])  # in the order of the tasks
+            random.setstate(state)
+        elif self._pool is None:
             done = [_eval_task(t) for t in tasks]
         else:
             done = self._pool.map(_eval_task, tasks, chunksize=1)
@@ -234,6 +260,9 @@ class Evaluator:
             self._pool.terminate()
             self._pool.join()
             self._pool = None
+        if self._ray is not None:
+            self._ray = None
+            self._ray_ctx.__exit__(None, None, None)
 
 
 # ---------------------------------------------------------------- the run
@@ -372,14 +401,22 @@ def _evolve(
     on_generation: Callable[[Progress], None] | None = None,
     tensorboard: str | Path | None = None,
     trust_checkpoint: bool = False,
+    backend: str = "local",
+    address: str | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) an evolution in folder ``out`` and return its result record; with
     ``tensorboard``, per-generation scalars go to event files in that folder. A resume reads
-    ``checkpoint.pkl`` only if this user's key signed it, or with ``trust_checkpoint``."""
+    ``checkpoint.pkl`` only if this user's key signed it, or with ``trust_checkpoint``.
+    ``backend="ray"`` evaluates each generation's ``workers`` chunks as Ray tasks (on the
+    cluster at ``address``, whose nodes must see the run folder, or a local instance)."""
     out = Path(out)
     files = _run_files(out)
     if workers is not None and workers < 1:
         raise EvolveError(f"--workers must be at least 1, got {workers}")
+    if backend not in BACKENDS:
+        raise EvolveError(f"--backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if address is not None and backend != "ray":
+        raise EvolveError("--address is for --backend ray")
     workers = workers or os.cpu_count() or 1
     if resume:
         if not files["run.json"].is_file():
@@ -499,7 +536,7 @@ def _evolve(
         except TensorBoardMissing as e:
             raise EvolveError(str(e)) from None
     try:
-        return _loop(spec, maze, cfg, files, ckpt, workers, on_generation, writer)
+        return _loop(spec, maze, cfg, files, ckpt, workers, on_generation, writer, backend, address)
     finally:
         if writer is not None:
             writer.close()
@@ -569,13 +606,17 @@ def _loop(
     workers: int,
     on_generation: Callable[[Progress], None] | None,
     writer: Any = None,
+    backend: str = "local",
+    address: str | None = None,
 ) -> dict[str, Any]:
     pop: neat.Population = ckpt["population"]
     pop.config = cfg
     random.setstate(ckpt["random"])
     world = np.random.default_rng()
     world.bit_generator.state = ckpt["world"]
-    evaluator = Evaluator(maze, spec.algo, str(files["config.ini"]), workers, spec.options)
+    evaluator = Evaluator(
+        maze, spec.algo, str(files["config.ini"]), workers, spec.options, backend, address
+    )
     train = train_set(files["mazes.json"].parent) if spec.train_mazes else None
     cur = None
     if spec.curriculum_mazes:

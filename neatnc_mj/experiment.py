@@ -547,19 +547,9 @@ def _run_ray(
     notify: Callable[[Progress], None],
     runner: Runner,
 ) -> None:
-    try:
-        import ray
-    except ImportError:
-        raise ExperimentError(
-            "the Ray backend needs the 'ray' extra: pip install -e \".[ray]\""
-        ) from None
-    started = not ray.is_initialized()
-    if started:
-        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
-        if address is None:
-            kwargs["num_cpus"] = n  # a local instance with --jobs CPUs
-        ray.init(address=address, **kwargs)
-    try:
+    from neatnc_mj.raysetup import ray_session
+
+    with ray_session(address, n) as ray:  # a local instance has --jobs CPUs
         cpus = int(ray.cluster_resources().get("CPU", n))
         remote = ray.remote(num_cpus=1, max_retries=retries, retry_exceptions=False)(runner)
         root = str(res.root.resolve())
@@ -580,6 +570,3 @@ def _run_ray(
                     _finished(res, prog, job, row)
                 prog.running = min(cpus, len(refs))
                 notify(prog)
-    finally:
-        if started:
-            ray.shutdown()

@@ -128,3 +128,19 @@ def test_bad_multi_maze_requests(tmp_path: Path, capsys, extra: list[str], says:
     assert says in err and len(err.splitlines()) == 1 and not (tmp_path / "r").exists()
     with pytest.raises((EvolveError, ValueError)):
         evolve(RunSpec("x", mazes_per_generation=2), tmp_path / "r2")
+
+
+@pytest.mark.slow  # starts a Ray instance (about 10 s here); CI runs the slow tests
+def test_a_generation_over_ray_equals_the_local_run(tmp_path: Path) -> None:
+    pytest.importorskip("ray", reason="the ray extra")
+    spec = RunSpec(
+        "set", "neat-nc", 2, 8, 4, train_mazes="random:3@7:movers=1", mazes_per_generation=2
+    )
+    local = evolve(spec, tmp_path / "local", workers=2)
+    ray = evolve(spec, tmp_path / "ray", workers=3, backend="ray")
+    for k in ("best_fitness", "winner", "final_best", "agent_steps"):
+        assert ray[k] == local[k], k
+    stats = [json.loads((tmp_path / d / "stats.json").read_text()) for d in ("local", "ray")]
+    assert [g["best"] for g in stats[0]] == [g["best"] for g in stats[1]]
+    with pytest.raises(EvolveError, match="--address is for --backend ray"):
+        evolve(spec, tmp_path / "x", address="auto")
