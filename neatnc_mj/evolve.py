@@ -314,13 +314,6 @@ def validation_episodes(mazes: Sequence[Maze]) -> list[tuple[Maze, np.ndarray]]:
     return [(m, reset_phases(m, 0)) for m in mazes]
 
 
-def spec_from_json(stored: dict[str, Any]) -> RunSpec:
-    """The ``RunSpec`` of a ``run.json`` (runs from before ``cells`` existed used ``rays``)."""
-    from neatnc_mj.runjson import with_old_defaults
-
-    return RunSpec(**with_old_defaults(stored["spec"]))
-
-
 def versions() -> dict[str, str]:
     """Versions of what produced a result."""
     return {
@@ -348,9 +341,11 @@ def version_changes(recorded: Any) -> list[str]:
 def version_note(run: str | Path) -> str:
     """`` (versions differ from the run's: mujoco 4.0.1 -> 4.1.0, ...)`` where the run's recorded
     versions differ from the installed ones (they can round a run otherwise), else ``""``."""
+    from neatnc_mj.runjson import read_run_json
+
     try:
-        recorded = json.loads((Path(run) / "run.json").read_text()).get("versions")
-    except (OSError, ValueError, AttributeError):
+        recorded = read_run_json(Path(run))[2].get("versions")
+    except NeatncError:
         return ""
     changes = version_changes(recorded)
     return f" (versions differ from the run's: {', '.join(changes)})" if changes else ""
@@ -844,11 +839,13 @@ def _read(path: Path, kind: str, trust: bool = False) -> Any:
 
 def _read_run(out: Path) -> tuple[RunSpec, Maze]:
     """The spec and the maze of the run in folder ``out``."""
+    from neatnc_mj.runjson import read_run_json
+
     files = _run_files(out)
-    stored = _read(files["run.json"], "json")
+    _, stored, _ = read_run_json(out)
     try:
-        spec = spec_from_json(stored)
-    except (KeyError, TypeError) as e:
+        spec = RunSpec(**stored)
+    except TypeError as e:
         raise EvolveError(f"{files['run.json']} does not describe a run ({e})") from None
     return spec, maze_from_dict(_read(files["maze.json"], "json"), str(files["maze.json"]))
 

@@ -208,7 +208,9 @@ def run_job(job: Job, root: str) -> dict[str, Any]:
 
 def _check_stored(folder: Path, job: Job) -> None:
     """A resumed run must be the job's run (same budget), not a leftover of another sweep."""
-    spec = json.loads((folder / "run.json").read_text())["spec"]
+    from neatnc_mj.runjson import read_run_json
+
+    spec = read_run_json(folder)[2]["spec"]  # as stored: a budget is compared as it was written
     want = {"seed": job.seed, **job.budget.of(job.algo)}
     have = {k: spec.get(k) for k in want}
     if have != want:

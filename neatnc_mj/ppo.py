@@ -37,7 +37,7 @@ from neatnc_mj.io import (
 from neatnc_mj.maze import Maze, maze_from_dict
 from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.robot import RADAR_RANGE
-from neatnc_mj.runjson import with_old_defaults, write_run_json
+from neatnc_mj.runjson import read_run_json, write_run_json
 
 PAPER = {
     "gamma": 1.0,
@@ -227,15 +227,12 @@ def train_ppo(
     if resume:
         if not (out / "run.json").is_file():
             raise PPOError(f"{out} holds no PPO run to resume (no run.json)")
+        algo, stored, _ = read_run_json(out)
+        if algo != "ppo":
+            raise PPOError(f"{out} holds a {algo or 'non-PPO'} run, not a PPO run")
         try:
-            stored = json.loads((out / "run.json").read_text())
-            if not isinstance(stored, dict) or stored.get("algo") != "ppo":
-                algo = stored.get("algo", "non-PPO") if isinstance(stored, dict) else "non-PPO"
-                raise PPOError(f"{out} holds a {algo} run, not a PPO run")
-            spec = PPOSpec(**with_old_defaults(stored["spec"]))
-        except (OSError, ValueError, KeyError, TypeError) as e:
-            if isinstance(e, PPOError):
-                raise
+            spec = PPOSpec(**stored)
+        except TypeError as e:
             why = " ".join(str(e).split())
             raise PPOError(f"{out / 'run.json'} does not describe a PPO run ({why})") from None
         if (out / "result.json").is_file():
@@ -503,11 +500,7 @@ def load_model(run: str | Path) -> Any:
     path = Path(run) / "model.zip"
     if not path.is_file():
         raise PPOError(f"{run} is not a finished PPO run (no model.zip)")
-    try:
-        spec = json.loads((Path(run) / "run.json").read_text())["spec"]
-        observation = str(spec.get("observation", "radar"))
-    except (OSError, ValueError, KeyError, TypeError, AttributeError) as e:
-        raise PPOError(f"{run}/run.json cannot be read: {e}") from None
+    observation = str(read_run_json(Path(run))[1].get("observation", "radar"))
     if observation not in ("radar", "cells"):
         raise PPOError(f"{run}/run.json: unknown observation {observation!r}")
     custom = _data_objects(path, observation)

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 from neatnc_mj import algorithms
 from neatnc_mj.errors import NeatncError
-from neatnc_mj.runjson import with_old_defaults
+from neatnc_mj.runjson import read_run_json
 
 if TYPE_CHECKING:  # the command line starts without importing mujoco
     from neatnc_mj.maze import Maze
@@ -38,13 +38,8 @@ class RunInfo:
 
 def read_spec(p: Path) -> tuple[str, dict[str, Any]]:
     """The algorithm and the spec of the run in ``p`` (``run.json``, older formats mapped)."""
-    try:
-        stored = json.loads((p / "run.json").read_text())
-        spec = with_old_defaults(stored["spec"])
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise RunFolderError(f"{p}/run.json cannot be read: {e}") from None
-    algo = stored.get("algo", spec.get("algo"))
-    if not isinstance(algo, str) or algo not in algorithms.REGISTRY:
+    algo, spec, _ = read_run_json(p)
+    if algo is None or algo not in algorithms.REGISTRY:
         raise RunFolderError(
             f"{p}: runs of algorithm {algo!r} cannot be read (known: "
             f"{', '.join(algorithms.names())}); a backend that yields a Trace can use "

@@ -7,8 +7,11 @@ existed were made with its value in ``OLD_SPEC_DEFAULTS``; every reader fills th
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
+
+from neatnc_mj.errors import NeatncError
 
 OLD_SPEC_DEFAULTS = {"cells": "rays", "radar_range": 1.0}
 """What runs made before these options existed were made with (the ray fan, 1 m)."""
@@ -24,3 +27,27 @@ def write_run_json(out: Path, algo: str, spec: dict[str, Any], versions: dict[st
 def with_old_defaults(spec: dict[str, Any]) -> dict[str, Any]:
     """A stored spec with what older runs were made with filled in (``OLD_SPEC_DEFAULTS``)."""
     return {**OLD_SPEC_DEFAULTS, **spec}
+
+
+class RunJsonError(NeatncError, ValueError):
+    """A ``run.json`` that is missing, unreadable or not a run's description."""
+
+
+def read_run_json(out: Path) -> tuple[str | None, dict[str, Any], dict[str, Any]]:
+    """``out/run.json`` read: the algorithm it names (None in runs that predate the key and
+    have none in their spec), the spec with older runs' defaults filled in, and the whole
+    record (its ``versions`` too); a one-line ``RunJsonError`` otherwise."""
+    p = Path(out) / "run.json"
+    try:
+        stored = json.loads(p.read_bytes())
+    except FileNotFoundError:
+        raise RunJsonError(f"{p} is missing: {out} is not a run folder") from None
+    except (OSError, ValueError) as e:
+        why = " ".join(str(e).split()) or type(e).__name__
+        raise RunJsonError(f"{p} is unreadable (truncated or corrupt: {why})") from None
+    except RecursionError:
+        raise RunJsonError(f"{p} is nested too deeply to be a run's description") from None
+    if not isinstance(stored, dict) or not isinstance(stored.get("spec"), dict):
+        raise RunJsonError(f"{p} does not describe a run (no spec)")
+    algo = stored.get("algo", stored["spec"].get("algo"))
+    return algo if isinstance(algo, str) else None, with_old_defaults(stored["spec"]), stored

@@ -1,5 +1,5 @@
 """The package's structure: no import circle, nothing below the command line imports it, and one
-place each that lists the algorithms, draws mover phases and writes run.json."""
+place each that lists the algorithms, draws mover phases and reads and writes run.json."""
 
 from __future__ import annotations
 
@@ -73,3 +73,4 @@ def test_one_place_lists_the_algorithms_and_draws_the_phases() -> None:
             assert "np.sin(phase)" not in text, f"{f} writes the mover law itself"
         if f.name != "runjson.py":
             assert '"run.json", {' not in text, f"{f} writes run.json itself"
+            assert '"run.json").read' not in text, f"{f} parses run.json itself"
