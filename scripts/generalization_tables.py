@@ -31,6 +31,8 @@ LABELS["neat-nc-geo-g30"] = "NEAT-NC (cells), geodesic fitness, 30 generations"
 LABELS["neat-nc-geo-g30-v"] = (
     "NEAT-NC (cells), geodesic fitness, 30 generations, winner picked on 20 validation mazes"
 )
+LABELS["neat-nc-geo-v"] = "NEAT-NC (cells), geodesic fitness, winner picked on 20 validation mazes"
+LABELS["neat-nc-geo-m3"] = "NEAT-NC (cells), geodesic fitness, 3 movers per training maze"
 LABELS["wall-follower"] = "wall follower (cells, written; not trained)"
 LABELS["wall-follower-nomovers"] = "wall follower, the same mazes without their mover"
 LABELS["bug2"] = "Bug2 (cells, written; not trained)"
