@@ -69,7 +69,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     d = Knobs()
     s = sub.add_parser(
         "maze",
-        help="generate mazes in the paper's style",
+        help="generate mazes in the paper's style, or import text mazes (DeepMind Lab)",
         description="Mazes beyond the paper's three. A generated maze is also known by its name "
         "(random@SEED[:cols=N:rows=N:loops=F:movers=N]) wherever a maze is taken, and "
         "random:N@SEED names N of them (seeds SEED, SEED+1, ...).",
