@@ -36,6 +36,7 @@ def comparable(run: Path) -> dict:
     return {"result": result, "stats": stats, "winner": winner, "genome": (conns, nodes)}
 
 
+@pytest.mark.slow  # over 10 s; CI runs the slow tests too (.ci/run)
 def test_same_seed_same_run_with_1_or_2_workers(tmp_path: Path) -> None:
     a = evolve(TINY, tmp_path / "a", workers=1)
     evolve(TINY, tmp_path / "b", workers=1)

@@ -79,6 +79,7 @@ def test_rows_match_the_runs_and_a_second_sweep_skips_them(tmp_path: Path) -> No
     assert sweep["interrupted"] is False and 0 < sweep["wall_s"] < 600
 
 
+@pytest.mark.slow  # over 10 s; CI runs the slow tests too (.ci/run)
 def test_killed_sweep_restarts_with_one_row_per_job(tmp_path: Path) -> None:
     out = tmp_path / "sweep"
     args = ["--mazes", "smaze", "--algos", "neat-nc,neat", "--runs", "2"]
@@ -145,6 +146,7 @@ def test_terminated_sweep_logs_its_time_and_resumes(tmp_path: Path) -> None:
     assert sum(s["finished"] for s in sweeps) == 3
 
 
+@pytest.mark.slow  # over 10 s; CI runs the slow tests too (.ci/run)
 def test_local_worker_death_is_retried(tmp_path: Path) -> None:
     jobs = plan(["smaze"], ["neat"], 2, TINY)
     prog = run_experiment(jobs, tmp_path, n_jobs=1, retries=2, runner=crash_once)

@@ -47,6 +47,7 @@ def test_fitness_is_the_mean_of_single_maze_episodes(tmp_path: Path) -> None:
     )
 
 
+@pytest.mark.slow  # over 10 s; CI runs the slow tests too (.ci/run)
 def test_resume_and_workers_change_nothing(tmp_path: Path) -> None:
     spec = RunSpec("set", "neat", 3, 6, 1, train_mazes="random:4@7,dynamic", mazes_per_generation=2)
     ref = evolve(spec, tmp_path / "ref", workers=2)

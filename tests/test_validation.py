@@ -61,6 +61,7 @@ def test_the_winner_is_the_best_on_the_validation_set(tmp_path: Path) -> None:
     assert r["agent_steps"] == sum(g["agent_steps"] + g["validation"]["agent_steps"] for g in stats)
 
 
+@pytest.mark.slow  # over 10 s; CI runs the slow tests too (.ci/run)
 def test_a_resumed_validated_run_equals_one_run_through(tmp_path: Path) -> None:
     ref = evolve(SPEC, tmp_path / "ref", workers=1)
 
