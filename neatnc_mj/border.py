@@ -91,6 +91,11 @@ class BorderModel:
         """(n, 9) border grids of ``poses`` (n, 3) with ``movers`` (M, 2) or (n, M, 2) centres."""
         raise NotImplementedError
 
+    def segments(self, radius: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """The walls as segments and the cell grid for ``kernels.segments_border`` where the
+        model is exactly that test at ``radius`` (the ``spine`` model); None otherwise."""
+        return None
+
     def spec(self) -> str:
         """The canonical name: a preset's name, or ``model:key=value,...`` (non-defaults)."""
         opts = {f.name: getattr(self, f.name) for f in fields(self)}  # type: ignore[arg-type]
@@ -140,6 +145,11 @@ class Geometry(BorderModel):
         """Unpickle, filling what older versions did not keep (a PPO checkpoint's simulator)."""
         self.__dict__.update(state)
         self._derive()
+
+    def segments(self, radius: float) -> tuple[np.ndarray, np.ndarray] | None:
+        if not self._points or radius != self._occ.radius:
+            return None
+        return self._occ._ends, self._occ._grid
 
     def border(self, poses: np.ndarray, movers: np.ndarray) -> np.ndarray:
         if self._points:

@@ -121,6 +121,32 @@ def step_terms(
     }
 
 
+_ONE = np.zeros(1, dtype=np.intp)
+
+
+def one_step_terms(
+    prev: np.ndarray,
+    cur: np.ndarray,
+    out0: np.ndarray,
+    t: int,
+    collided: np.ndarray,
+    arrived: np.ndarray,
+    goal_pos: np.ndarray,
+    zone: np.ndarray,
+    distance: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> np.ndarray:
+    """(5,) the terms of ``step_terms`` for one agent (``prev``, ``cur`` (1, 2+) positions,
+    ``out0``, ``collided``, ``arrived`` arrays whose first entry is the agent's, ``zone`` a
+    float64 array), from the compiled kernel that evolution's ``Fitness.add_step`` sums: the
+    Gymnasium env's reward is evolution's fitness code. The same numbers as ``step_terms``, bit
+    for bit, but for the sign of a zero term."""
+    table = np.zeros((len(TERMS), 1))
+    add_step_terms(table, _ONE, prev, cur, out0, t, collided, arrived, goal_pos, zone, _CONSTS)
+    if distance is not None:
+        table[0] = CM * (distance(prev[:, :2]) - distance(cur[:, :2]))
+    return table[:, 0]
+
+
 @dataclass
 class Fitness:
     """Named fitness sums of ``n`` agents over one episode."""

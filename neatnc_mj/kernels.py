@@ -352,3 +352,86 @@ def finish_step(
         collided[i] |= (x < 0) | (x > width) | (y < 0) | (y > height)
         near = math.hypot(x - goal[0], y - goal[1]) < arrive_dist
         arrived[i] = near and not collided[i]
+
+
+@njit(cache=True, nogil=True)
+def one_pose(
+    state: np.ndarray,
+    qpos: int,
+    qvel: int,
+    goal: np.ndarray,
+    walls: np.ndarray,
+    movers: np.ndarray,
+    radii: np.ndarray,
+    reach: float,
+    far_radii: np.ndarray,
+    far: float,
+    pose: np.ndarray,
+    atan_args: np.ndarray,
+) -> tuple[float, bool, bool]:
+    """One agent's sensing before its ``arctan2`` calls, as ``pose_parts``, ``goal_offsets`` and
+    ``may_touch`` compute it: x, y into ``pose``, ``atan_args`` (2, 2) the arguments of the
+    heading's and the goal direction's ``arctan2`` ((y, x) columns); the planar speed, the
+    broadphase's answer (``movers`` (1, M, 2)), and whether nothing is within ``far`` (movers
+    grown to ``far_radii``)."""
+    out = pose_parts(state.reshape(1, -1), np.zeros(1, dtype=np.intp), qpos, qvel)
+    pose[0], pose[1] = out[0, 0], out[1, 0]
+    atan_args[0, 0], atan_args[1, 0] = out[2, 0], out[3, 0]
+    off = goal_offsets(pose.reshape(1, 3), goal)
+    atan_args[0, 1], atan_args[1, 1] = off[1, 0], off[0, 0]
+    xy = pose[:2].reshape(1, 2)
+    near = may_touch(xy, walls, movers, radii, reach)[0]
+    clear = not may_touch(xy, walls, movers, far_radii, far)[0]
+    return out[4, 0], near, clear
+
+
+@njit(cache=True, nogil=True)
+def one_cells(
+    pose: np.ndarray,
+    speed: float,
+    goal: np.ndarray,
+    goal_angle: float,
+    radius: float,
+    v_max: float,
+    spine: bool,
+    ends: np.ndarray,
+    movers: np.ndarray,
+    grid: np.ndarray,
+    cells: np.ndarray,
+) -> None:
+    """One agent's 21 cells into ``cells``, as ``cells.encode_trusted`` and (``spine``: the
+    default model) ``segments_border`` compute them; ``goal_angle`` is the goal direction's
+    ``arctan2`` in the world frame. Without ``spine`` the border cells are left to the caller."""
+    poses = pose.reshape(1, 3)
+    angle = np.empty(1)
+    angle[0] = goal_angle - pose[2]
+    speeds = np.empty(1)
+    speeds[0] = speed
+    cells[:] = goal_cells(poses, speeds, goal_offsets(poses, goal), angle, radius, v_max)[0]
+    if spine:
+        cells[:9] = segments_border(poses, ends, movers, grid, radius)[0]
+
+
+@njit(cache=True, nogil=True)
+def one_finish(
+    running: np.ndarray,
+    pose: np.ndarray,
+    prev: np.ndarray,
+    path: np.ndarray,
+    collided: np.ndarray,
+    arrived: np.ndarray,
+    goal: np.ndarray,
+    arrive_dist: float,
+    width: float,
+    height: float,
+    dist: np.ndarray,
+    radius: float,
+    radar: np.ndarray,
+) -> None:
+    """The end of one agent's step: ``finish_step``, and (``radar`` of length 8, else empty)
+    the radar readings of the cast distances ``dist`` as ``sensors.Radar.readings`` computes
+    them (distance / range, 1.0 where nothing was hit within it)."""
+    for k in range(radar.shape[0]):
+        v = dist[k] / radius
+        radar[k] = 1.0 if (v < 0) or (v > 1.0) else v
+    finish_step(running, pose, prev, path, collided, arrived, goal, arrive_dist, width, height)

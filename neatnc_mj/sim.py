@@ -12,6 +12,7 @@ An agent that has collided or arrived is frozen and costs no physics.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -27,6 +28,7 @@ from neatnc_mj.robot import (
     RADAR_RANGE,
     RADIUS,
     ROLLING_RADIUS,
+    SENSOR_HEIGHT,
     V_MAX,
     WHEEL_BASE,
     commands,
@@ -75,6 +77,9 @@ _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 TOUCH_SLACK = 0.005
 """Slack (m) of the broadphase that decides which agents get a final-state contact check."""
 _CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS
+FREE_TRAVEL = 0.1
+"""Farther (m) than the robot drives in one control step (at most 3 cm at full speed): a robot
+this far beyond its broadphase reach from every wall and mover cannot touch one in the step."""
 
 
 SETTLE_S = 1.0
@@ -192,6 +197,52 @@ class Simulator:
         self._out_state = np.zeros((n, k, self._nstate))
         self._out_sens = np.zeros((n, k, m.nsensordata))
         self.t = 0
+        self.one_robot_path = True
+        """Step a one-robot simulator in Python's own loop of ``mj_step1``/``mj_step2`` (the
+        Gymnasium env's case: no ``rollout`` call, no n-agent bookkeeping); the same numbers bit
+        for bit as the general path, which ``False`` forces (tests)."""
+        self._derive()
+
+    def _derive(self) -> None:
+        """Buffers of the one-robot path (made again on unpickling an older simulator)."""
+        self._idx1 = np.zeros(1, dtype=np.intp)
+        self._no_hit = np.zeros(1, dtype=bool)
+        self._vec1 = np.zeros((8, 3))
+        self._dist1 = np.empty(8)
+        self.__dict__.setdefault("one_robot_path", True)
+        mv = self._mv
+        travel = np.abs(mv[:, 5]) * np.maximum(np.abs(mv[:, 3]), np.abs(mv[:, 4]))
+        self._reach_r = mv[:, 2] + travel
+        """(n_movers,) mover radii grown by the farthest a mover glides in one control step."""
+        self._far = RADIUS + TOUCH_SLACK + FREE_TRAVEL
+        self._span = self.substeps * self.model.opt.timestep
+        self._one_path = self.n_agents == 1 and self.motion == "physics"
+        self._synced = False
+        """Whether the one-robot path's MjData holds the robot's state (its next step need not
+        set it); anything else that writes the state clears it."""
+        self._clear = False
+        """Whether the one robot is farther than it drives in a step from every wall and mover
+        (measured by ``_sense_one``): its next step then needs no touch test per substep."""
+        self._no_movers = np.zeros((1, 0, 2))
+        self._atan_args = np.zeros((2, 2))
+        self._spine = self.border.segments(self.sensor_radius)
+        """The ``spine`` model's segments and grid (compiled with the goal cells), or None."""
+        self._no_spine = (np.zeros((0, 4)), np.zeros(4))
+        self._no_idx, self._no_prev = np.zeros(0, dtype=np.intp), np.zeros((0, 2))
+        self._no_radar = np.zeros(0)
+        d = self._threads[0]
+        self._views = {k: getattr(d, k) for k in ("ctrl", "qacc_warmstart", "sensordata")}
+        self._views["mocap_pos"] = d.mocap_pos
+        w = mujoco.mjtWarning
+        self._warnings = [
+            d.warning[int(k)] for k in (w.mjWARN_BADQPOS, w.mjWARN_BADQVEL, w.mjWARN_BADQACC)
+        ]
+        """MuJoCo's counts of the resets it made for bad positions, velocities, accelerations
+        (``rollout`` stops at one; the one-robot path reports it as ``rollout``'s caller does)."""
+        self._bad = sum(x.number for x in self._warnings)
+        d.mocap_pos[:, 2] = MOVER_HEIGHT / 2
+        sd = self._scratch
+        self._scratch_views = {"mocap_pos": sd.mocap_pos, "sensordata": sd.sensordata}
 
     def close(self) -> None:
         """Stop the rollout threads."""
@@ -202,11 +253,14 @@ class Simulator:
         pickled simulator goes on exactly where it was (PPO's exact resume)."""
         state = self.__dict__.copy()
         state["_rollout"] = len(self._threads) if len(self._threads) > 1 else 0
+        for key in ("_views", "_scratch_views", "_warnings"):  # views into the MjData, made again
+            state.pop(key, None)
         return state
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._rollout = rollout.Rollout(nthread=state["_rollout"])
+        self._derive()
 
     def __enter__(self) -> Simulator:
         return self
@@ -231,6 +285,8 @@ class Simulator:
         """Mover centres (..., n_movers, 2) at ``phase`` (default: the current shared phases)."""
         p = self._phase if phase is None else np.asarray(phase)
         mv = self._mv
+        if not len(mv):
+            return np.zeros((*p.shape, 2))
         return np.stack(mover_centres(mv[:, 0], mv[:, 1], mv[:, 3], mv[:, 4], p), -1)
 
     # ------------------------------------------------------------ episode
@@ -250,6 +306,7 @@ class Simulator:
         self._own = None
         self._kin_v[:] = 0.0
         self._state[:] = self._state0
+        self._synced = False
         self.t = 0
         self._path[:] = 0.0
         self._collided[:] = False
@@ -262,8 +319,11 @@ class Simulator:
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.n_agents, 2):
             raise ValueError(f"actions must have shape ({self.n_agents}, 2), got {a.shape}")
+        if self._one_path and self._own is None and self.one_robot_path:
+            return self._step_one(a)
         if not np.isfinite(a).all():
             raise ValueError("actions must be finite numbers (got NaN or inf)")
+        self._synced = False  # the rollout runs in the one-robot path's data
         k, nm = self.substeps, len(self._phase)
         running = np.flatnonzero(~(self._collided | self._arrived))
         r = len(running)
@@ -315,6 +375,74 @@ class Simulator:
         kernels.keep_until_touch(states, sens, self._hit_adr, running, self._state, self._collided)
         return self._finish_step(running, prev)
 
+    def _step_one(self, a: np.ndarray) -> State:
+        """``step`` of a one-robot simulator, operation for operation as the general path:
+        where a wall or mover is within reach, the substeps run in a loop of ``mj_step1``
+        (which measures the contact sensor at the state before the substep, as ``rollout``
+        records it) and ``mj_step2``, stopping at the state where the sensor fires; elsewhere
+        in one ``mj_step`` call. (The general path also simulates the rest of a touched step,
+        unused, and would report a divergence in it; this one does not simulate it.)"""
+        a0, a1 = a[0].tolist()
+        if not (math.isfinite(a0) and math.isfinite(a1)):
+            raise ValueError("actions must be finite numbers (got NaN or inf)")
+        k, nm = self.substeps, len(self._phase)
+        if self._collided[0] or self._arrived[0]:
+            if nm:
+                self.advance_movers()
+            self.t += 1
+            return self.state()
+        m, d, v = self.model, self._threads[0], self._views
+        # robot.commands, then robot.wheel_speeds, as ``kernels.wheel_controls`` computes them
+        omega = OMEGA_MAX * min(max(a0, -1.0), 1.0)
+        speed = V_MAX * min(max((a1 + 1.0) * 0.5, 0.0), 1.0)
+        half = omega * (WHEEL_BASE / 2.0)
+        start = self._state[0]
+        t_end = start[0] + self._span
+        if not self._synced:  # else the data holds this state since the last step's end
+            mujoco.mj_setState(m, d, start, _STATE)
+        v["qacc_warmstart"].fill(0.0)  # as ``rollout`` starts every call (no initial warmstart)
+        v["ctrl"][:] = (speed - half) / ROLLING_RADIUS, (speed + half) / ROLLING_RADIUS
+        touched = -1
+        prev = self._pose[:1, :2].copy()
+        if self._clear:
+            # nothing within reach during the step (``_sense_one`` measured it at this pose and
+            # these movers): no contact, so the movers' glide cannot change the robot's
+            # numbers; the substeps in one call
+            if nm:
+                v["mocap_pos"][:, :2] = self.mover_positions()
+            mujoco.mj_step(m, d, nstep=k)
+        else:
+            if nm:
+                ph = self._phase[None, :] + self._frac[:, None] * self._mv[None, :, 5]
+                self._mocap_buf[:, :, :2] = self.mover_positions(ph)
+            sensed, hit, mocap = v["sensordata"], self._hit_adr, v["mocap_pos"]
+            for j in range(k):
+                if nm:
+                    mocap[:] = self._mocap_buf[j]
+                mujoco.mj_step1(m, d)
+                if sensed[hit] > 0:
+                    touched = j
+                    break
+                mujoco.mj_step2(m, d)
+        if nm:
+            self.advance_movers()
+        self.t += 1
+        if touched != 0:
+            mujoco.mj_getState(m, d, start, _STATE)
+        self._synced = True
+        bad = self._warnings[0].number + self._warnings[1].number + self._warnings[2].number
+        if bad != self._bad or (
+            touched < 0 and not (abs(d.time - t_end) <= 1e-9 and math.isfinite(start.sum()))
+        ):
+            self._bad = bad
+            raise SimulationError(
+                f"MuJoCo diverged (and reset) for agent(s) [0] at control step "
+                f"{self.t} in maze {self.maze.name!r}; try a smaller timestep"
+            )
+        self._collided[0] = touched >= 0
+        self._sense_one(0, touched >= 0, prev)
+        return self.state()
+
     def _step_kinematic(self, a: np.ndarray, running: np.ndarray) -> State:
         """The paper's 2D kinematics instead of physics (``motion="kinematic"``, for the
         fidelity study): heading += 0.12 clip(out0); v <- 0.9 v + 0.1 target; a move of v along
@@ -339,6 +467,7 @@ class Simulator:
         st[:, qv : qv + self.model.nv] = 0.0
         st[:, qv], st[:, qv + 1] = c * v, s * v
         self._state[running] = st
+        self._synced = False
         return self._finish_step(running, prev)
 
     def _finish_step(self, running: np.ndarray, prev: np.ndarray) -> State:
@@ -371,6 +500,7 @@ class Simulator:
         self._own[idx] = ph
         self._kin_v[idx] = 0.0
         self._state[idx] = self._state0
+        self._synced = False
         self._path[idx] = 0.0
         self._collided[idx] = False
         self._arrived[idx] = False
@@ -386,6 +516,7 @@ class Simulator:
         """
         q = self._qpos
         self._state[i, q : q + 2] = x, y
+        self._synced = False
         self._state[i, q + 3 : q + 7] = np.cos(heading / 2), 0.0, 0.0, np.sin(heading / 2)
         self._sense(np.array([i]), np.zeros(1, dtype=bool))
         return self.state()
@@ -400,6 +531,11 @@ class Simulator:
 
     def _sense(self, idx: np.ndarray, known_hit: np.ndarray) -> None:
         """Pose, speed, final-state contact check, radar and cells for agents ``idx``."""
+        fan = getattr(self.border, "fan", None) if self._want_cells else None
+        if len(idx) == 1 and self._own is None and fan is None:
+            self._sense_one(int(idx[0]), bool(known_hit[0]))
+            return
+        self._clear = False  # the one-robot path's far test: not measured here
         q, qv = self._qpos, self._qvel
         x, y, num, den, speed = kernels.pose_parts(self._state, idx, q, qv)
         poses = np.empty((len(idx), 3))
@@ -421,7 +557,6 @@ class Simulator:
             mujoco.mj_sensorPos(m, d)  # the contact sensor
             if d.sensordata[hit] > 0:
                 self._collided[idx[j]] = True
-        fan = getattr(self.border, "fan", None) if self._want_cells else None
         casts = [c for c in (self.radar if self._want_radar else None, fan) if c is not None]
         if casts:
             # the rays see walls and movers only, never the robot: only the movers need placing
@@ -448,9 +583,88 @@ class Simulator:
                 self.border, poses, self._speed[idx], self._goal, movers, self.sensor_radius, points
             )
 
+    def _sense_one(self, i: int, known_hit: bool, prev: np.ndarray | None = None) -> None:
+        """``_sense`` of one agent with the shared movers and no ray fan, operation for
+        operation, in three compiled calls and one ``arctan2`` (the Gymnasium env's every step);
+        with ``prev`` (its position before the step) ``_finish_step``'s bookkeeping too."""
+        nm = len(self._mv)
+        movers = self.mover_positions()[None] if nm else self._no_movers
+        pose, args = self._pose[i], self._atan_args
+        speed, near, self._clear = kernels.one_pose(
+            self._state[i],
+            self._qpos,
+            self._qvel,
+            self._goal,
+            self._walls,
+            movers,
+            self._mv[:, 2],
+            RADIUS + TOUCH_SLACK,
+            self._reach_r,
+            self._far,
+            pose,
+            args,
+        )
+        pose[2], goal_angle = np.arctan2(args[0], args[1]).tolist()  # numpy's, as ``_sense``
+        self._speed[i] = speed
+        m, d, v = self.model, self._scratch, self._scratch_views
+        if nm:
+            v["mocap_pos"][:, 2] = MOVER_HEIGHT / 2
+            v["mocap_pos"][:, :2] = movers[0]
+        if near and not known_hit:
+            mujoco.mj_setState(m, d, self._state[i], _STATE)
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_collision(m, d)
+            mujoco.mj_sensorPos(m, d)  # the contact sensor
+            if v["sensordata"][self._hit_adr] > 0:
+                self._collided[i] = True
+        if self._want_radar:
+            mujoco.mj_kinematics(m, d)
+            vec, dist = self._vec1, self._dist1
+            a = self.radar.fan.angles + pose[2]
+            vec[:, 0] = np.cos(a)
+            vec[:, 1] = np.sin(a)
+            pnt = np.array([pose[0], pose[1], SENSOR_HEIGHT])
+            self.radar.cast_one(d, pnt, vec, dist)
+        if self._want_cells:
+            cells, spine = self._cells[i], self._spine
+            ends, grid = spine if spine is not None else self._no_spine
+            kernels.one_cells(
+                pose,
+                speed,
+                self._goal,
+                goal_angle,
+                self.sensor_radius,
+                V_MAX,
+                spine is not None,
+                ends,
+                movers,
+                grid,
+                cells,
+            )
+            if spine is None:
+                cells[cells_mod.BORDER] = self.border.border(pose[None], movers)[0]
+        run = self._no_idx if prev is None else (self._idx1 if i == 0 else np.array([i]))
+        w, h = self.maze.size
+        kernels.one_finish(
+            run,
+            self._pose,
+            self._no_prev if prev is None else prev,
+            self._path,
+            self._collided,
+            self._arrived,
+            self._goal,
+            self._arrive_dist,
+            w,
+            h,
+            self._dist1,
+            self.radar.radius,
+            self._radar[i] if self._want_radar else self._no_radar,
+        )
+
     def state(self) -> State:
         """A copy of the current state of every agent."""
-        return State(
+        s = object.__new__(State)  # a frozen dataclass's fields, set without its __init__
+        s.__dict__.update(
             t=self.t,
             pose=self._pose.copy(),
             speed=self._speed.copy(),
@@ -461,3 +675,4 @@ class Simulator:
             radar=self._radar.copy(),
             movers=self.mover_positions(self._own),
         )
+        return s

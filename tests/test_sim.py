@@ -291,3 +291,81 @@ def test_kinematic_motion_is_the_papers_toy_step_for_step() -> None:
     assert s.collided[0] and 5.9 - 0.1 < s.pose[0, 0] <= 5.9 - 0.1 + 0.03
     with pytest.raises(ValueError, match="motion"):
         Simulator(arena(), 1, motion="teleport")
+
+
+def _one_robot_run(maze: str, observation: str, cells: str, one_path: bool):
+    """Four episodes of a one-robot env (two of the wall follower, two of random actions): per
+    step the reward, pose, cells, radar, movers, speed, path and full physics state; each end."""
+    from neatnc_mj.classical import WallFollower
+    from neatnc_mj.envs import MazeEnv
+
+    env = MazeEnv(maze, observation=observation, sense=("cells", "radar"), cells=cells)
+    env.sim.one_robot_path = one_path
+    rng = np.random.default_rng(0)
+    rows, ends, clear = [], [], 0
+    for episode in range(4):
+        env.reset(seed=episode)
+        follower = WallFollower()
+        for _ in range(1000):
+            s = env.state
+            wall = episode < 2
+            a = np.array(follower.activate(s.cells[0])) if wall else rng.uniform(-1, 1, 2)
+            _, reward, terminated, _, info = env.step(a)
+            s, clear = env.state, clear + env.sim._clear
+            rows.append(
+                np.concatenate([[reward], s.pose[0], s.cells[0], s.radar[0], s.movers.ravel()])
+            )
+            rows[-1] = np.concatenate([rows[-1], s.speed, s.path_length, env.sim._state[0]])
+            if terminated:
+                break
+        ends.append((info["arrived"], info["collided"]))
+    env.close()
+    return np.array(rows), ends, clear
+
+
+@pytest.mark.parametrize(
+    ("maze", "observation", "cells"),
+    [
+        ("dynamic", "cells", "spine"),
+        ("random@3:movers=2", "radar", "spine"),
+        ("smaze", "cells", "geometry"),
+        ("random@2:movers=1", "cells", "paper"),
+    ],
+)
+def test_the_one_robot_path_is_the_general_path_bit_for_bit(maze, observation, cells) -> None:
+    """A one-robot simulator (the Gymnasium env's) steps in its own loop of ``mj_step1`` and
+    ``mj_step2``, or one ``mj_step`` call far from everything, with its sensing in three
+    compiled calls: every number equals the n-agent path's, touches, movers and arrivals
+    included."""
+    fast, fast_ends, clear = _one_robot_run(maze, observation, cells, True)
+    general, general_ends, _ = _one_robot_run(maze, observation, cells, False)
+    assert fast_ends == general_ends
+    assert fast.shape == general.shape
+    assert (fast.view(np.uint64) == general.view(np.uint64)).all()
+    assert any(a for a, _ in fast_ends) and any(c for _, c in fast_ends)
+    assert 0 < clear < len(fast)  # both ways of stepping ran
+
+
+def test_one_robot_divergence_is_reported() -> None:
+    sim = Simulator(arena(), 1, seed=0)
+    sim.reset()
+    sim._state[0, sim._qvel + 6] = np.nan
+    with pytest.raises(SimulationError, match=r"diverged .*agent\(s\) \[0\] at control step 1"):
+        sim.step(np.zeros((1, 2)))
+
+
+def test_a_pickled_one_robot_simulator_goes_on_exactly() -> None:
+    import pickle
+
+    maze = paper_maze("dynamic")
+    sim = Simulator(maze, 1, seed=3)
+    sim.reset()
+    rng = np.random.default_rng(1)
+    acts = np.column_stack([rng.uniform(-0.3, 0.3, 40), np.full(40, 0.6)])
+    for a in acts[:20]:
+        sim.step(a[None])
+    copy = pickle.loads(pickle.dumps(sim))
+    for a in acts[20:]:
+        want, got = sim.step(a[None]), copy.step(a[None])
+        assert (want.pose == got.pose).all() and (want.cells == got.cells).all()
+        assert (sim._state == copy._state).all()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -72,7 +73,8 @@ class MazeEnv(gym.Env):
             else cells_space()
         )
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
-        self._goal = np.asarray(self.maze.goal)
+        self._goal = np.asarray(self.maze.goal, dtype=np.float64)
+        self._zone = np.asarray(self.maze.see_zone, dtype=np.float64)
         self.fitness = fitness
         self._distance = fit.distance_for(self.maze, fitness)
         self._state: State | None = None
@@ -87,7 +89,8 @@ class MazeEnv(gym.Env):
         self.sim.close()
         self.maze = maze
         self.sim = Simulator(maze, 1, **self._sim_opts)
-        self._goal = np.asarray(maze.goal)
+        self._goal = np.asarray(maze.goal, dtype=np.float64)
+        self._zone = np.asarray(maze.see_zone, dtype=np.float64)
         self._distance = fit.distance_for(maze, self.fitness)
         self._state = None
         if self._renderer is not None:
@@ -139,28 +142,29 @@ class MazeEnv(gym.Env):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (2,):
             raise ValueError(f"action must hold 2 numbers (angular, linear), got shape {a.shape}")
-        if not np.isfinite(a).all():
-            raise ValueError(f"action must be finite, got {a.tolist()}: refusing to pass it on")
-        if self._state.done[0]:
-            raise RuntimeError("the episode has ended (collided or arrived): call reset()")
+        a0, a1 = a.tolist()
+        if not (math.isfinite(a0) and math.isfinite(a1)):
+            raise ValueError(f"action must be finite, got {[a0, a1]}: refusing to pass it on")
         prev = self._state
+        if prev.collided[0] or prev.arrived[0]:
+            raise RuntimeError("the episode has ended (collided or arrived): call reset()")
         self._state = s = self.sim.step(a[None])
         self._t += 1
-        terms = fit.step_terms(
-            prev.pose[:, :2],
-            s.pose[:, :2],
-            a[:1],
+        terms = fit.one_step_terms(
+            prev.pose,
+            s.pose,
+            a,
             self._t,
             s.collided,
             s.arrived,
             self._goal,
-            self.maze.see_zone,
+            self._zone,
             self._distance,
         )
-        named = {k: float(v[0]) for k, v in terms.items()}
+        named = dict(zip(fit.TERMS, terms.tolist(), strict=True))
         reward = sum(named.values())
         self._return += reward
-        terminated = bool(s.done[0])
+        terminated = bool(s.collided[0] or s.arrived[0])
         return self._obs(), reward, terminated, False, self._info(named)
 
     def render(self) -> np.ndarray | None:
