@@ -33,6 +33,8 @@ class BatchStep:
     """float64, the terms summed in ``MazeEnv``'s order (so the floats are the same)."""
     terminated: np.ndarray
     truncated: np.ndarray
+    terms: dict[str, np.ndarray]
+    """The step's five fitness terms (``MazeEnv``'s ``info["terms"]``), arrays of n."""
 
 
 def observation_space(observation: str) -> spaces.Box:
@@ -124,7 +126,7 @@ class RobotBatch:
         self.returns += reward
         terminated = s.done.copy()
         truncated = (self.t >= self.max_episode_steps) & ~terminated
-        return BatchStep(s, reward, terminated, truncated)
+        return BatchStep(s, reward, terminated, truncated, terms)
 
     def close(self) -> None:
         self.sim.close()

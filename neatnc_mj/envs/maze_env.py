@@ -25,6 +25,22 @@ def cells_space() -> spaces.Box:
     return spaces.Box(low, np.ones(cells_mod.N_CELLS, dtype=np.float32), dtype=np.float32)
 
 
+def step_info(
+    s: State, i: int, terms: dict[str, float] | None, episode_fitness: float
+) -> dict[str, Any]:
+    """The ``info`` of a step of robot ``i`` of state ``s``: the step's fitness ``terms`` (zeros
+    after a reset), its pose, speed, path, whether it collided or arrived, the return so far."""
+    return {
+        "terms": terms if terms is not None else {k: 0.0 for k in fit.TERMS},
+        "pose": s.pose[i].copy(),
+        "speed": float(s.speed[i]),
+        "path_length": float(s.path_length[i]),
+        "collided": bool(s.collided[i]),
+        "arrived": bool(s.arrived[i]),
+        "episode_fitness": episode_fitness,
+    }
+
+
 class MazeEnv(gym.Env):
     """Drive the robot to the goal. The reward of a step is the sum of the paper's five fitness
     terms for that step (``info["terms"]``), so an episode's return is the genome-style fitness.
@@ -111,16 +127,7 @@ class MazeEnv(gym.Env):
         return getattr(self._state, self.observation)[0].astype(np.float32)
 
     def _info(self, terms: dict[str, float] | None = None) -> dict[str, Any]:
-        s = self._state
-        return {
-            "terms": terms if terms is not None else {k: 0.0 for k in fit.TERMS},
-            "pose": s.pose[0].copy(),
-            "speed": float(s.speed[0]),
-            "path_length": float(s.path_length[0]),
-            "collided": bool(s.collided[0]),
-            "arrived": bool(s.arrived[0]),
-            "episode_fitness": self._return,
-        }
+        return step_info(self._state, 0, terms, self._return)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

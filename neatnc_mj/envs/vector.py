@@ -5,6 +5,9 @@ simulator (``RobotBatch``, the stepping SB3's ``MazeVecEnv`` uses too), with Gym
 next-step autoreset: the step after an episode ends resets that env, returns its first
 observation with reward 0, and ignores its action. ``reset(seed=s)`` seeds env ``i`` with
 ``s + i``, so env ``i`` gives the episodes of ``MazeEnv`` seeded ``s + i`` under a ``TimeLimit``.
+``autoreset_mode=AutoresetMode.SAME_STEP`` (``gymnasium.make_vec(id, n, autoreset_mode=...)``)
+resets in the step that ended the episode instead, with ``info["final_obs"]`` and
+``info["final_info"]``; every ``info`` is the one a ``SyncVectorEnv`` of ``MazeEnv`` gives.
 """
 
 from __future__ import annotations
@@ -16,8 +19,10 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
+from neatnc_mj import fitness as fit
 from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.envs.batch import ACTION_SPACE, RobotBatch, observation_space
+from neatnc_mj.envs.maze_env import step_info
 from neatnc_mj.envs.registration import MAX_EPISODE_STEPS
 from neatnc_mj.maze import Maze
 from neatnc_mj.robot import RADAR_RANGE
@@ -47,9 +52,22 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         cells: str = DEFAULT_CELLS,
         radar_range: float = RADAR_RANGE,
         fitness: str = "paper",
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        modes = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            mode = None
+        if mode not in modes:
+            raise ValueError(
+                f"autoreset_mode must be {' or '.join(m.value for m in modes)}, got "
+                f"{autoreset_mode!r} (for a disabled autoreset use vectorization_mode='sync')"
+            )
+        self.autoreset_mode = mode
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.batch = RobotBatch(
             maze, num_envs, observation, max_episode_steps, cells, radar_range, fitness
         )
@@ -64,13 +82,21 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         self.action_space = batch_space(ACTION_SPACE, num_envs)
         self._autoreset = np.zeros(num_envs, dtype=bool)
 
-    def _infos(self, s: State) -> dict[str, Any]:
+    def _infos(self, s: State, terms: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
+        """The info a ``SyncVectorEnv`` of ``MazeEnv``s gives: each key with its ``_key``
+        mask, the terms as a dict of arrays (zero for envs that have just reset)."""
         every = np.ones(self.num_envs, dtype=bool)
-        info: dict[str, Any] = {}
+        n = self.num_envs
+        step_terms = {k: np.zeros(n) for k in fit.TERMS} if terms is None else terms
+        info: dict[str, Any] = {"terms": {}, "_terms": every}
+        for k in fit.TERMS:
+            info["terms"][k], info["terms"][f"_{k}"] = step_terms[k] * np.ones(n), every
         for k, v in (
-            ("arrived", s.arrived),
-            ("collided", s.collided),
+            ("pose", s.pose),
+            ("speed", s.speed),
             ("path_length", s.path_length),
+            ("collided", s.collided),
+            ("arrived", s.arrived),
             ("episode_fitness", self.batch.returns.copy()),
         ):
             info[k], info[f"_{k}"] = v, every
@@ -101,16 +127,45 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         out = self.batch.step(actions)  # envs due to reset step too; their step is discarded
         obs = self.batch.obs(out.state)
         reward, terminated, truncated = out.reward, out.terminated, out.truncated
+        state, terms = out.state, {k: v * np.ones(self.num_envs) for k, v in out.terms.items()}
+        if self.autoreset_mode == AutoresetMode.SAME_STEP:
+            return self._same_step(obs, reward, terminated, truncated, state, terms)
         again = np.flatnonzero(self._autoreset)
-        state = out.state
         if len(again):
+            for v in terms.values():
+                v[again] = 0.0
             state = self.batch.reset(again)
             obs[again] = self.batch.obs(state)[again]
             reward[again] = 0.0
             terminated[again] = False
             truncated[again] = False
         self._autoreset = terminated | truncated
-        return obs, reward, terminated, truncated, self._infos(state)
+        return obs, reward, terminated, truncated, self._infos(state, terms)
+
+    def _same_step(
+        self,
+        obs: np.ndarray,
+        reward: np.ndarray,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+        state: State,
+        terms: dict[str, np.ndarray],
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Gymnasium's same-step autoreset: an env whose episode ended this step resets now;
+        its last observation and info go in ``info["final_obs"]`` and ``info["final_info"]``
+        (built by Gymnasium's own ``_add_info``, as ``SyncVectorEnv`` builds them)."""
+        ended = np.flatnonzero(terminated | truncated)
+        infos: dict[str, Any] = {}
+        for i in ended:
+            named = {k: float(terms[k][i]) for k in fit.TERMS}
+            last = step_info(state, i, named, float(self.batch.returns[i]))
+            infos = self._add_info(infos, {"final_obs": obs[i].copy(), "final_info": last}, i)
+        if len(ended):
+            for v in terms.values():
+                v[ended] = 0.0
+            state = self.batch.reset(ended)
+            obs[ended] = self.batch.obs(state)[ended]
+        return obs, reward, terminated, truncated, {**infos, **self._infos(state, terms)}
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """One frame per env (``render_mode="rgb_array"``)."""
