@@ -132,6 +132,16 @@ def _drawing_model(maze: Maze, shadows: bool) -> mujoco.MjModel:
     return spec.compile()
 
 
+_GL_PID: int | None = None
+"""The process that first set up an OpenGL context (``MazeRenderer``); a fork inherits it."""
+
+
+def forked_after_gl() -> bool:
+    """Whether this process was forked from one that had set up OpenGL (then a context of its
+    own would hang: ``neatnc_mj.renderproc`` draws for it)."""
+    return _GL_PID is not None and os.getpid() != _GL_PID
+
+
 class MazeRenderer:
     """Draws poses in the one-robot world of a maze into RGB arrays (``mujoco.Renderer``).
 
@@ -162,6 +172,8 @@ class MazeRenderer:
                 self._renderer = mujoco.Renderer(m, height=height, width=width, max_geom=20000)
         except Exception as e:  # FatalError, ImportError, RuntimeError, EGL errors, ...
             raise _gl_error(e) from None
+        global _GL_PID
+        _GL_PID = _GL_PID or os.getpid()
         self.data = mujoco.MjData(m)
         root = m.joint(ROBOT_PREFIX + "root")
         self._q = int(root.qposadr[0])

@@ -358,3 +358,58 @@ def test_a_winner_that_re_simulates_otherwise_warns_in_a_report(run_dir, tmp_pat
     with pytest.warns(UserWarning, match="drawn anyway"):
         render_run(odd, tmp_path / "b.mp4", width=160, height=120, stride=50, strict=False)
     assert (tmp_path / "b.mp4").stat().st_size > 0
+
+
+def test_a_process_renderer_draws_the_same_pixels() -> None:
+    """``renderproc.ProcessRenderer`` (frames from a fresh interpreter, for forked processes)
+    gives ``MazeRenderer``'s pixels; a bad camera is a one-line ``RenderError``."""
+    from neatnc_mj.renderproc import ProcessRenderer
+
+    maze = paper_maze("dynamic")
+    movers = np.array([mv.position(0.5) for mv in maze.movers])
+    with R.MazeRenderer(maze, width=64, height=48) as here:
+        here.set_pose((2.0, 1.5, 0.7), movers)
+        want = [here.render(camera) for camera in ("top", "follow")]
+    there = ProcessRenderer(maze, width=64, height=48)
+    there.set_pose((2.0, 1.5, 0.7), movers)
+    for frame, camera in zip(want, ("top", "follow"), strict=True):
+        np.testing.assert_array_equal(there.render(camera), frame)
+    with pytest.raises(R.RenderError, match="unknown camera 'side'"):
+        there.render("side")
+    there.close()
+    with pytest.raises(R.RenderError, match="closed"):
+        there.render()
+
+
+FORK_SCRIPT = """
+import sys
+import gymnasium as gym
+import numpy as np
+from neatnc_mj.envs import MazeEnv
+
+def make():
+    return MazeEnv("dynamic", render_mode="rgb_array", width=64, height=48)
+
+if __name__ == "__main__":
+    env, want = make(), []
+    for seed in (0, 1):  # OpenGL is set up in this process before it forks
+        env.reset(seed=seed)
+        want.append(env.render())
+    envs = gym.vector.AsyncVectorEnv([make, make], context="fork")
+    envs.reset(seed=0)  # env i is seeded 0 + i
+    frames = envs.call("render")
+    envs.close()
+    print("same" if all((f == w).all() for f, w in zip(frames, want)) else "different")
+"""
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="fork start method: Linux")
+def test_rendering_in_a_fork_after_opengl_works(tmp_path: Path) -> None:
+    """A process that has rendered forks (``AsyncVectorEnv``'s default start method on Linux):
+    the children's envs render (through ``renderproc``) instead of hanging in EGL, and their
+    first frames equal the parent's."""
+    script = tmp_path / "fork_render.py"
+    script.write_text(FORK_SCRIPT)
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split()[-1] == "same"

@@ -177,11 +177,11 @@ class MazeEnv(gym.Env):
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
             return None
-        from neatnc_mj.render import MazeRenderer
+        from neatnc_mj.renderproc import make_renderer
 
         if self._renderer is None:
             w, h = self._render_opts["width"], self._render_opts["height"]
-            self._renderer = MazeRenderer(self.maze, width=w, height=h)
+            self._renderer = make_renderer(self.maze, width=w, height=h)
         s = self._state
         self._renderer.set_pose(s.pose[0], s.movers)
         return self._renderer.render(camera=self._render_opts["camera"])

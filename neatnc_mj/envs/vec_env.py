@@ -102,11 +102,11 @@ class MazeVecEnv(VecEnv):
             return [None for _ in range(self.num_envs)]
         if self.batch.state is None:
             raise RuntimeError("call reset() before render()")
-        from neatnc_mj.render import MazeRenderer
+        from neatnc_mj.renderproc import make_renderer
 
         if self._renderer is None:
             o = self._render_opts
-            self._renderer = MazeRenderer(self.maze, width=o["width"], height=o["height"])
+            self._renderer = make_renderer(self.maze, width=o["width"], height=o["height"])
         s, frames = self.batch.state, []
         for i in range(self.num_envs):
             movers = s.movers[i] if s.movers.ndim == 3 else s.movers

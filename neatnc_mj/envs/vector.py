@@ -171,11 +171,11 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         """One frame per env (``render_mode="rgb_array"``)."""
         if self.render_mode != "rgb_array":
             return None
-        from neatnc_mj.render import MazeRenderer
+        from neatnc_mj.renderproc import make_renderer
 
         if self._renderer is None:
             w, h = self._render_opts["width"], self._render_opts["height"]
-            self._renderer = MazeRenderer(self.maze, width=w, height=h)
+            self._renderer = make_renderer(self.maze, width=w, height=h)
         s = self.batch.state
         frames = []
         for i in range(self.num_envs):
