@@ -17,7 +17,7 @@ from neatnc_mj.cli_args import (
 def cmd_train_ppo(args: argparse.Namespace) -> None:
     from tqdm import tqdm
 
-    from neatnc_mj.ppo import PPOSpec, train_ppo
+    from neatnc_mj.ppo import TRAIN_THREADS, PPOSpec, train_ppo
 
     if args.resume:
         out, spec = Path(args.resume), None
@@ -36,6 +36,12 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
         )
         name = "multi" if args.train_mazes else Path(str(args.maze)).stem
         out = Path(args.out or f"runs/ppo-{name}-s{args.seed}")
+    if not args.quiet:
+        print(
+            f"torch     {TRAIN_THREADS} thread for acting and updates (measured here: as fast as "
+            "2 on a quiet 2-core machine, 3 x faster on a busy one)",
+            file=sys.stderr,
+        )
     bars: list[tqdm] = []
 
     def on_progress(done: int, total: int) -> None:

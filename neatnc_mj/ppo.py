@@ -50,7 +50,11 @@ PAPER = {
 
 
 TRAIN_THREADS = 1
-"""torch threads for PPO's update phase (acting always uses one)."""
+"""torch threads for PPO's update phase (acting always uses one). Measured on this project's
+2-core machine (8 envs, two 4096-step updates, ``python scripts/bench_ppo.py --threads 1,2``):
+one thread is as fast as two when the machine is quiet (4.8 s vs 4.9 s) and 3 times faster when
+another process uses the other core (5.1 s vs 15.3 s); one thread also keeps a run's floats
+independent of the machine's core count."""
 
 
 class PPOError(NeatncError, ValueError):

@@ -5,6 +5,8 @@ trains with 1 env (the paper's) and with 8 and 16 robots stepped together in one
 (``MazeVecEnv``; the same 4096-step rollout per update):
 
     python scripts/bench_ppo.py --maze smaze --env-steps 3000 --train-steps 16384 --envs 1,8,16
+
+``--threads 1,2`` instead times PPO training (8 envs) with each torch thread count for the update.
 """
 
 from __future__ import annotations
@@ -58,8 +60,22 @@ def main() -> None:
     p.add_argument("--train-steps", type=int, default=16384)
     p.add_argument("--envs", default="1,8,16", help="comma-separated env counts to train with")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--threads", help="comma-separated torch thread counts for the update: time each (8 envs)"
+    )
     a = p.parse_args()
     counts = [int(x) for x in a.envs.split(",")]
+    if a.threads:
+        from neatnc_mj import ppo
+
+        for th in [int(x) for x in a.threads.split(",")]:
+            ppo.TRAIN_THREADS = th
+            with tempfile.TemporaryDirectory() as tmp:
+                t0 = time.perf_counter()
+                train_ppo(PPOSpec(a.maze, a.train_steps, a.seed, envs=8), tmp)
+            took = time.perf_counter() - t0
+            print(f"update threads {th}: {took:6.1f} s for {a.train_steps:,} steps (8 envs)")
+        return
 
     print(f"env alone        : {env_rate(a.maze, a.env_steps, a.seed):8,.0f} steps/s (MazeEnv)")
     for n in counts:
