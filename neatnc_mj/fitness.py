@@ -147,6 +147,31 @@ def one_step_terms(
     return table[:, 0]
 
 
+def batch_step_terms(
+    prev: np.ndarray,
+    cur: np.ndarray,
+    out0: np.ndarray,
+    t: np.ndarray,
+    collided: np.ndarray,
+    arrived: np.ndarray,
+    goal_pos: np.ndarray,
+    zone: np.ndarray,
+    distance: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> dict[str, np.ndarray]:
+    """``step_terms`` of n agents each at its own step ``t`` (n,) (the vector envs' robots),
+    from evolution's compiled kernel as ``one_step_terms``: the same numbers bit for bit, but
+    for the sign of a zero term."""
+    n = len(cur)
+    table = np.zeros((len(TERMS), n))
+    every = np.arange(n)
+    add_step_terms(table, every, prev, cur, out0, 0, collided, arrived, goal_pos, zone, _CONSTS)
+    if arrived.any():  # the kernel takes one step count: the arrivals' bonus at their own
+        table[3, arrived] = 0.0 + goal(t[arrived])
+    if distance is not None:
+        table[0] = CM * (distance(prev[:, :2]) - distance(cur[:, :2]))
+    return dict(zip(TERMS, table, strict=True))
+
+
 @dataclass
 class Fitness:
     """Named fitness sums of ``n`` agents over one episode."""

@@ -124,3 +124,52 @@ def test_non_finite_network_outputs_do_not_crash_an_episode() -> None:
     assert res.path_length[0] == pytest.approx(2 * res.path_length[1], rel=0.1)
     assert res.terms["smoothness"][0] == 0.0
     assert res.terms["smoothness"][2] == pytest.approx(-0.05 * res.steps[2])  # |-inf| -> 1
+
+
+def test_the_envs_terms_are_evolutions_kernel_and_equal_the_numpy_terms() -> None:
+    """``one_step_terms`` (one env) and ``batch_step_terms`` (the vector envs, each robot at its
+    own step) come from evolution's compiled kernel and equal ``step_terms`` value for value,
+    arrivals at their own step, collisions, the see zone and the geodesic fitness included."""
+    from neatnc_mj.geodesic import field_for
+    from neatnc_mj.maze import paper_maze
+
+    rng = np.random.default_rng(5)
+    n = 64
+    prev = np.column_stack([rng.uniform(0, 8, n), rng.uniform(0, 6, n), rng.uniform(-3, 3, n)])
+    cur = prev + rng.normal(0, 0.03, (n, 3))
+    cur[:4] = prev[:4]  # standing still
+    out0 = rng.uniform(-1.5, 1.5, n)
+    out0[4] = 0.0
+    t = rng.integers(1, 1000, n)
+    collided, arrived = rng.random(n) < 0.2, rng.random(n) < 0.2
+    arrived &= ~collided
+    maze = paper_maze("smaze")
+    goal, zone = np.asarray(maze.goal), np.asarray(maze.see_zone, dtype=np.float64)
+    for distance in (None, field_for(maze)):
+        got = f.batch_step_terms(prev, cur, out0, t, collided, arrived, goal, zone, distance)
+        for i in range(n):
+            want = f.step_terms(
+                prev[i : i + 1, :2],
+                cur[i : i + 1, :2],
+                out0[i : i + 1],
+                int(t[i]),
+                collided[i : i + 1],
+                arrived[i : i + 1],
+                goal,
+                maze.see_zone,
+                distance,
+            )
+            one = f.one_step_terms(
+                prev[i : i + 1],
+                cur[i : i + 1],
+                out0[i : i + 1],
+                int(t[i]),
+                collided[i : i + 1],
+                arrived[i : i + 1],
+                goal,
+                zone,
+                distance,
+            )
+            for k, name in enumerate(f.TERMS):
+                assert got[name][i] == want[name][0] == one[k], (name, i)
+    assert arrived.any() and collided.any()

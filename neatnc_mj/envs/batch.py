@@ -77,7 +77,8 @@ class RobotBatch:
         self.t = np.zeros(n, dtype=np.int64)
         self.returns = np.zeros(n)
         self.state: State | None = None
-        self._goal = np.asarray(self.maze.goal)
+        self._goal = np.asarray(self.maze.goal, dtype=np.float64)
+        self._zone = np.asarray(self.maze.see_zone, dtype=np.float64)
         self._distance = fit.distance_for(self.maze, fitness)
         self._n_movers = len(self.maze.movers)
 
@@ -109,15 +110,15 @@ class RobotBatch:
         prev = self.state
         s = self.state = self.sim.step(a)
         self.t += 1
-        terms = fit.step_terms(
-            prev.pose[:, :2],
-            s.pose[:, :2],
-            a[:, 0],
+        terms = fit.batch_step_terms(
+            prev.pose,
+            s.pose,
+            np.ascontiguousarray(a[:, 0]),
             self.t,
             s.collided,
             s.arrived,
             self._goal,
-            self.maze.see_zone,
+            self._zone,
             self._distance,
         )
         reward = np.zeros(self.n)
