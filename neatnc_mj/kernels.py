@@ -355,8 +355,9 @@ def finish_step(
 
 
 @njit(cache=True, nogil=True)
-def one_pose(
+def sense_poses(
     state: np.ndarray,
+    idx: np.ndarray,
     qpos: int,
     qvel: int,
     goal: np.ndarray,
@@ -366,50 +367,52 @@ def one_pose(
     reach: float,
     far_radii: np.ndarray,
     far: float,
-    pose: np.ndarray,
+    poses: np.ndarray,
     atan_args: np.ndarray,
-) -> tuple[float, bool, bool]:
-    """One agent's sensing before its ``arctan2`` calls, as ``pose_parts``, ``goal_offsets`` and
-    ``may_touch`` compute it: x, y into ``pose``, ``atan_args`` (2, 2) the arguments of the
-    heading's and the goal direction's ``arctan2`` ((y, x) columns); the planar speed, the
-    broadphase's answer (``movers`` (1, M, 2)), and whether nothing is within ``far`` (movers
-    grown to ``far_radii``)."""
-    out = pose_parts(state.reshape(1, -1), np.zeros(1, dtype=np.intp), qpos, qvel)
-    pose[0], pose[1] = out[0, 0], out[1, 0]
-    atan_args[0, 0], atan_args[1, 0] = out[2, 0], out[3, 0]
-    off = goal_offsets(pose.reshape(1, 3), goal)
-    atan_args[0, 1], atan_args[1, 1] = off[1, 0], off[0, 0]
-    xy = pose[:2].reshape(1, 2)
-    near = may_touch(xy, walls, movers, radii, reach)[0]
-    clear = not may_touch(xy, walls, movers, far_radii, far)[0]
-    return out[4, 0], near, clear
+    speeds: np.ndarray,
+    near: np.ndarray,
+    clear: np.ndarray,
+) -> None:
+    """Agents ``idx``'s sensing before their ``arctan2`` calls, as ``pose_parts``,
+    ``goal_offsets`` and ``may_touch`` compute it: x, y into ``poses`` (n, 3), ``atan_args``
+    (2, 2n) the (y, x) arguments of the headings' ``arctan2`` (first n) and of the goal
+    directions' (last n), ``speeds``, the broadphase's answers ``near`` (``movers`` (n, M, 2),
+    a broadcast view where they share them) and ``clear``: nothing within ``far`` (movers grown
+    to ``far_radii``)."""
+    n = idx.shape[0]
+    parts = pose_parts(state, idx, qpos, qvel)
+    for j in range(n):
+        poses[j, 0], poses[j, 1] = parts[0, j], parts[1, j]
+        atan_args[0, j], atan_args[1, j] = parts[2, j], parts[3, j]
+        speeds[j] = parts[4, j]
+    off = goal_offsets(poses, goal)
+    for j in range(n):
+        atan_args[0, n + j], atan_args[1, n + j] = off[1, j], off[0, j]
+    near[:] = may_touch(poses[:, :2], walls, movers, radii, reach)
+    clear[:] = ~may_touch(poses[:, :2], walls, movers, far_radii, far)
 
 
 @njit(cache=True, nogil=True)
-def one_cells(
-    pose: np.ndarray,
-    speed: float,
+def sense_cells(
+    poses: np.ndarray,
+    speeds: np.ndarray,
     goal: np.ndarray,
-    goal_angle: float,
+    goal_angles: np.ndarray,
     radius: float,
     v_max: float,
     spine: bool,
     ends: np.ndarray,
     movers: np.ndarray,
     grid: np.ndarray,
-    cells: np.ndarray,
-) -> None:
-    """One agent's 21 cells into ``cells``, as ``cells.encode_trusted`` and (``spine``: the
-    default model) ``segments_border`` compute them; ``goal_angle`` is the goal direction's
-    ``arctan2`` in the world frame. Without ``spine`` the border cells are left to the caller."""
-    poses = pose.reshape(1, 3)
-    angle = np.empty(1)
-    angle[0] = goal_angle - pose[2]
-    speeds = np.empty(1)
-    speeds[0] = speed
-    cells[:] = goal_cells(poses, speeds, goal_offsets(poses, goal), angle, radius, v_max)[0]
+) -> np.ndarray:
+    """(n, 21) cells, as ``cells.encode_trusted`` and (``spine``: the default model)
+    ``segments_border`` compute them; ``goal_angles`` the goal directions' ``arctan2`` in the
+    world frame. Without ``spine`` the border cells are left zero for the caller."""
+    angle = goal_angles - poses[:, 2]
+    cells = goal_cells(poses, speeds, goal_offsets(poses, goal), angle, radius, v_max)
     if spine:
-        cells[:9] = segments_border(poses, ends, movers, grid, radius)[0]
+        cells[:, :9] = segments_border(poses, ends, movers, grid, radius)
+    return cells
 
 
 @njit(cache=True, nogil=True)

@@ -225,6 +225,12 @@ class Simulator:
         (measured by ``_sense_one``): its next step then needs no touch test per substep."""
         self._no_movers = np.zeros((1, 0, 2))
         self._atan_args = np.zeros((2, 2))
+        self._one_buf = {
+            "speed": np.zeros(1),
+            "near": np.zeros(1, dtype=bool),
+            "clear": np.zeros(1, dtype=bool),
+            "angle": np.zeros(1),
+        }
         self._spine = self.border.segments(self.sensor_radius)
         """The ``spine`` model's segments and grid (compiled with the goal cells), or None."""
         self._no_spine = (np.zeros((0, 4)), np.zeros(4))
@@ -536,18 +542,24 @@ class Simulator:
             self._sense_one(int(idx[0]), bool(known_hit[0]))
             return
         self._clear = False  # the one-robot path's far test: not measured here
-        q, qv = self._qpos, self._qvel
-        x, y, num, den, speed = kernels.pose_parts(self._state, idx, q, qv)
-        poses = np.empty((len(idx), 3))
-        poses[:, 0], poses[:, 1], poses[:, 2] = x, y, np.arctan2(num, den)  # as ``headings``
+        n, own = len(idx), self._own is not None
+        movers = self.mover_positions(self._own[idx] if own else None)
+        each = movers if own else np.broadcast_to(movers, (n, *movers.shape))
+        poses, atan_args, speed = np.empty((n, 3)), np.empty((2, 2 * n)), np.empty(n)
+        near, clear = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+        kernels.sense_poses(
+            self._state, idx, self._qpos, self._qvel, self._goal, self._walls, each,
+            self._mv[:, 2], RADIUS + TOUCH_SLACK, self._reach_r, self._far,
+            poses, atan_args, speed, near, clear,
+        )  # fmt: skip
+        angles = np.arctan2(atan_args[0], atan_args[1])  # numpy's: headings, goal directions
+        poses[:, 2] = angles[:n]
         self._pose[idx] = poses
         self._speed[idx] = speed
         m, d, hit = self.model, self._scratch, self._hit_adr
-        own = self._own is not None
-        movers = self.mover_positions(self._own[idx] if own else None)
         if len(self._mv):
             d.mocap_pos[:, 2] = MOVER_HEIGHT / 2
-        for j in np.flatnonzero(~known_hit & self._may_touch(poses[:, :2], movers)):
+        for j in np.flatnonzero(~known_hit & near):
             # a touch that began in the step's last substep shows only in the final state
             if len(self._mv):
                 d.mocap_pos[:, :2] = movers[j] if own else movers
@@ -574,14 +586,22 @@ class Simulator:
                     c.cast_one(d, pnt[j], vec[j], dist[j])
             if self._want_radar:
                 self._radar[idx] = self.radar.readings(rays[0][3])
-        if self._want_cells:
-            points = None
-            if fan is not None:
-                _, vec, _, dist = rays[-1]
-                points = self._points[idx] = fan.points(poses, vec, dist)
+        if self._want_cells and fan is not None:
+            _, vec, _, dist = rays[-1]
+            points = self._points[idx] = fan.points(poses, vec, dist)
             self._cells[idx] = navigation_cells(
-                self.border, poses, self._speed[idx], self._goal, movers, self.sensor_radius, points
+                self.border, poses, speed, self._goal, movers, self.sensor_radius, points
             )
+        elif self._want_cells:
+            spine = self._spine
+            ends, grid = spine if spine is not None else self._no_spine
+            cells = kernels.sense_cells(
+                poses, speed, self._goal, angles[n:], self.sensor_radius, V_MAX,
+                spine is not None, ends, each, grid,
+            )  # fmt: skip
+            if spine is None:
+                cells[:, cells_mod.BORDER] = self.border.border(poses, movers)
+            self._cells[idx] = cells
 
     def _sense_one(self, i: int, known_hit: bool, prev: np.ndarray | None = None) -> None:
         """``_sense`` of one agent with the shared movers and no ray fan, operation for
@@ -589,22 +609,15 @@ class Simulator:
         with ``prev`` (its position before the step) ``_finish_step``'s bookkeeping too."""
         nm = len(self._mv)
         movers = self.mover_positions()[None] if nm else self._no_movers
-        pose, args = self._pose[i], self._atan_args
-        speed, near, self._clear = kernels.one_pose(
-            self._state[i],
-            self._qpos,
-            self._qvel,
-            self._goal,
-            self._walls,
-            movers,
-            self._mv[:, 2],
-            RADIUS + TOUCH_SLACK,
-            self._reach_r,
-            self._far,
-            pose,
-            args,
-        )
+        pose, args, buf = self._pose[i], self._atan_args, self._one_buf
+        idx = self._idx1 if i == 0 else np.array([i])
+        kernels.sense_poses(
+            self._state, idx, self._qpos, self._qvel, self._goal, self._walls, movers,
+            self._mv[:, 2], RADIUS + TOUCH_SLACK, self._reach_r, self._far,
+            pose[None], args, buf["speed"], buf["near"], buf["clear"],
+        )  # fmt: skip
         pose[2], goal_angle = np.arctan2(args[0], args[1]).tolist()  # numpy's, as ``_sense``
+        speed, near, self._clear = buf["speed"][0], buf["near"][0], bool(buf["clear"][0])
         self._speed[i] = speed
         m, d, v = self.model, self._scratch, self._scratch_views
         if nm:
@@ -626,23 +639,16 @@ class Simulator:
             pnt = np.array([pose[0], pose[1], SENSOR_HEIGHT])
             self.radar.cast_one(d, pnt, vec, dist)
         if self._want_cells:
-            cells, spine = self._cells[i], self._spine
+            spine = self._spine
             ends, grid = spine if spine is not None else self._no_spine
-            kernels.one_cells(
-                pose,
-                speed,
-                self._goal,
-                goal_angle,
-                self.sensor_radius,
-                V_MAX,
-                spine is not None,
-                ends,
-                movers,
-                grid,
-                cells,
-            )
+            buf["angle"][0] = goal_angle
+            cells = kernels.sense_cells(
+                pose[None], buf["speed"], self._goal, buf["angle"], self.sensor_radius, V_MAX,
+                spine is not None, ends, movers, grid,
+            )[0]  # fmt: skip
             if spine is None:
                 cells[cells_mod.BORDER] = self.border.border(pose[None], movers)[0]
+            self._cells[i] = cells
         run = self._no_idx if prev is None else (self._idx1 if i == 0 else np.array([i]))
         w, h = self.maze.size
         kernels.one_finish(

@@ -4,9 +4,10 @@
 lives on in the package (``occupancy.points_border(compiled=False)``,
 ``PopulationNet._activate(compiled=False)``, ``fitness.step_terms``, ``cells.encode_batch``)
 use it; the others (wheel controls, divergence check, touch handling, pose, broadphase, end of
-step) have their twin here, written as the numpy code they replaced. ``plain_path(monkeypatch)``
-swaps all of them in, so a test can run the same episode both ways in one process, with the
-same MuJoCo: what it compares is the kernels, not a MuJoCo release.
+step, and the sensing kernels made of them) have their twin here, written as the numpy code
+they replaced. ``plain_path(monkeypatch)`` swaps all of them in, so a test can run the same
+episode both ways in one process, with the same MuJoCo: what it compares is the kernels, not a
+MuJoCo release.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import pytest
 
 from neatnc_mj import cells, kernels
 from neatnc_mj import fitness as fit
+from neatnc_mj.border import Geometry
 from neatnc_mj.occupancy import Occupancy
 from neatnc_mj.popnet import PopulationNet
 
@@ -82,6 +84,35 @@ def encode_trusted(poses, speeds, goal, radius, v_max=0.30):
     return cells.encode_batch(poses, speeds, goal, empty, radius=radius, v_max=v_max)
 
 
+def sense_poses(
+    state, idx, qpos, qvel, goal, walls, movers, radii, reach, far_radii, far,
+    poses, atan_args, speeds, near, clear,
+) -> None:  # fmt: skip
+    x, y, num, den, speed = pose_parts(state, idx, qpos, qvel)
+    n = len(idx)
+    poses[:, 0], poses[:, 1] = x, y
+    atan_args[0, :n], atan_args[1, :n] = num, den
+    atan_args[0, n:], atan_args[1, n:] = goal[1] - y, goal[0] - x
+    speeds[:] = speed
+    near[:] = may_touch(poses[:, :2], walls, movers, radii, reach)
+    clear[:] = ~may_touch(poses[:, :2], walls, movers, far_radii, far)
+
+
+def sense_cells(poses, speeds, goal, goal_angles, radius, v_max, spine, ends, movers, grid):
+    assert not spine  # plain_path gives the border to the model's numpy code
+    return encode_trusted(poses, speeds, goal, radius, v_max)
+
+
+def one_finish(
+    running, pose, prev, path, collided, arrived, goal, arrive_dist, width, height, dist, radius,
+    radar,
+) -> None:  # fmt: skip
+    if len(radar):
+        v = dist / radius
+        radar[:] = np.where((v < 0) | (v > 1.0), 1.0, v)
+    finish_step(running, pose, prev, path, collided, arrived, goal, arrive_dist, width, height)
+
+
 def add_step(self, idx, prev, cur, out0, t, collided, arrived, goal_pos, zone) -> None:
     terms = fit.step_terms(
         prev[idx, :2], cur[idx, :2], out0[idx], t, collided[idx], arrived[idx], goal_pos, zone
@@ -96,6 +127,9 @@ TWINS = {
     "pose_parts": pose_parts,
     "may_touch": may_touch,
     "finish_step": finish_step,
+    "sense_poses": sense_poses,
+    "sense_cells": sense_cells,
+    "one_finish": one_finish,
 }
 """The kernels the simulator calls, by name, and their numpy twins."""
 
@@ -105,6 +139,7 @@ def plain_path(monkeypatch: pytest.MonkeyPatch) -> None:
     for name, twin in TWINS.items():
         monkeypatch.setattr(kernels, name, twin)
     monkeypatch.setattr(cells, "encode_trusted", encode_trusted)
+    monkeypatch.setattr(Geometry, "segments", lambda self, radius: None)  # border: numpy
     monkeypatch.setattr(fit.Fitness, "add_step", add_step)
     plain_points = Occupancy.points_border
     monkeypatch.setattr(
