@@ -1,0 +1,15 @@
+# rl-zoo3 hyperparameters for the neatnc-mj ids (the paper's PPO settings, 8 envs a rollout):
+#   python -m rl_zoo3.train --algo ppo --env NeatNC/SMaze-v0 --gym-packages neatnc_mj \
+#     --conf-file docs/rl/rl_zoo3_ppo.yml --env-kwargs observation:"'cells'"
+NeatNC/SMaze-v0: &paper
+  n_envs: 8
+  n_timesteps: !!float 5e5
+  policy: 'MlpPolicy'
+  n_steps: 512
+  batch_size: 128
+  gamma: 1.0
+  gae_lambda: 1.0
+  learning_rate: !!float 3e-4
+  policy_kwargs: "dict(net_arch=[128, 128])"
+NeatNC/Dynamic-v0: *paper
+NeatNC/Zigzag-v0: *paper
