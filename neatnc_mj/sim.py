@@ -224,6 +224,7 @@ class Simulator:
         """Whether the one robot is farther than it drives in a step from every wall and mover
         (measured by ``_sense_one``): its next step then needs no touch test per substep."""
         self._no_movers = np.zeros((1, 0, 2))
+        self.__dict__.setdefault("_pins", {})
         self._atan_args = np.zeros((2, 2))
         self._one_buf = {
             "speed": np.zeros(1),
@@ -288,12 +289,48 @@ class Simulator:
         return self._goal
 
     def mover_positions(self, phase: np.ndarray | None = None) -> np.ndarray:
-        """Mover centres (..., n_movers, 2) at ``phase`` (default: the current shared phases)."""
+        """Mover centres (..., n_movers, 2) at ``phase`` (default: the current shared phases);
+        a pinned mover (``pin_mover``) is where it was pinned, whatever the phase."""
         p = self._phase if phase is None else np.asarray(phase)
         mv = self._mv
         if not len(mv):
             return np.zeros((*p.shape, 2))
-        return np.stack(mover_centres(mv[:, 0], mv[:, 1], mv[:, 3], mv[:, 4], p), -1)
+        out = np.stack(mover_centres(mv[:, 0], mv[:, 1], mv[:, 3], mv[:, 4], p), -1)
+        for k, xy in self._pins.items():
+            out[..., k, :] = xy
+        return out
+
+    def pin_mover(self, k: int, xy: np.ndarray | None) -> None:
+        """Hold mover ``k`` at ``xy`` (m) for physics and sensing from the next step on, instead
+        of its law (the live viewer's dragged movers); ``None`` lets it follow its law again."""
+        if not 0 <= k < len(self._mv):
+            raise ValueError(f"mover {k} does not exist: the maze has {len(self._mv)}")
+        if xy is None:
+            self._pins.pop(k, None)
+        else:
+            self._pins[k] = np.array(xy, dtype=np.float64).reshape(2)
+        self._clear = False  # the far test assumed the movers' law
+
+    def show(self) -> mujoco.MjData:
+        """``data`` holding the robot's current state, the movers where they are and the
+        positions of everything computed: what the live viewer draws (the next step goes on
+        from the same state, bit for bit)."""
+        d = self.data
+        if not self._synced:
+            mujoco.mj_setState(self.model, d, self._state[0], _STATE)
+            self._synced = True
+        if len(self._mv):
+            self._views["mocap_pos"][:, :2] = self.mover_positions()
+        mujoco.mj_kinematics(self.model, d)
+        return d
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The one-robot simulator's MjData: after every step it holds the robot's state (the
+        live viewer shows it and its perturbations act on it)."""
+        if self.n_agents != 1:
+            raise ValueError("data is the one-robot simulator's; this one has several agents")
+        return self._threads[0]
 
     # ------------------------------------------------------------ episode
 

@@ -132,9 +132,13 @@ def view(
     from neatnc_mj.world import GROUP_MARKER, MOVER_HEIGHT, build_model
 
     info = load_run(run)
-    m = build_model(info.maze)
-    d = mujoco.MjData(m)
-    mujoco.mj_setState(m, d, settled_state(m, d), mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    sim = live_sim(info) if live else None
+    if sim is not None:
+        m, d = sim.model, sim.show()
+    else:
+        m = build_model(info.maze)
+        d = mujoco.MjData(m)
+        mujoco.mj_setState(m, d, settled_state(m, d), mujoco.mjtState.mjSTATE_FULLPHYSICS)
     d.mocap_pos[:, 2] = MOVER_HEIGHT / 2
     keys = _Keys()
     end = None if seconds is None else time.monotonic() + seconds
@@ -151,8 +155,8 @@ def view(
         viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
         viewer.cam.fixedcamid = m.camera("top").id
         viewer.opt.geomgroup[GROUP_MARKER] = 1  # the goal and the see zone
-        if live:
-            _live(viewer, m, d, info, keys, speed, end)
+        if sim is not None:
+            _live(viewer, sim, info, keys, speed, end)
         else:
             _replay(viewer, m, d, winner_trace(info), keys, speed, loop, end)
     # the viewer's thread must have destroyed its window before GLFW is shut down at exit, or
@@ -204,67 +208,63 @@ def _policy(info: Any) -> Any:
     return lambda obs: np.asarray(net.activate(obs.tolist()), dtype=np.float64)
 
 
-def _observe(sim: Any, d: mujoco.MjData, observation: str) -> tuple[np.ndarray, np.ndarray]:
-    """The observation and the 21 cells of the robot in the viewer's data ``d`` (its movers
-    where they are, dragged or not): the simulator's sensing models on ``d``'s state."""
-    from neatnc_mj.border import navigation_cells
-    from neatnc_mj.sim import headings
-
-    pose = np.array([[d.qpos[0], d.qpos[1], float(headings(d.qpos[3:7]))]])
-    speed = np.array([np.hypot(d.qvel[0], d.qvel[1])])
-    movers = d.mocap_pos[:, :2].copy()
-    fan = getattr(sim.border, "fan", None)
-    points = None
-    if fan is not None:
-        vec, pnt, dist = fan.prepare(pose)
-        fan.cast_one(d, pnt[0], vec[0], dist[0])
-        points = fan.points(pose, vec, dist)
-    cells = navigation_cells(sim.border, pose, speed, sim.goal, movers, sim.sensor_radius, points)
-    if observation == "cells":
-        return cells[0], cells[0]
-    vec, pnt, dist = sim.radar.prepare(pose)
-    sim.radar.cast_one(d, pnt[0], vec[0], dist[0])
-    return sim.radar.readings(dist)[0], cells[0]
-
-
-def _live(viewer, m, d, info: Any, keys: _Keys, speed: float, end) -> None:
-    from neatnc_mj import algorithms
-    from neatnc_mj.robot import commands, wheel_speeds
+def live_sim(info: Any) -> Any:
+    """The one-robot simulator the live viewer drives: the run's maze, sensing and seed."""
     from neatnc_mj.sim import Simulator
-    from neatnc_mj.world import ROBOT_PREFIX
 
-    observation = info.spec.get("observation") or algorithms.get(info.spec["algo"]).observation
     sim = Simulator(info.maze, 1, cells=info.spec["cells"], radar_range=info.spec["radar_range"])
     sim.reset(seed=int(info.spec["seed"]))
+    return sim
+
+
+RESTART_STEPS = 10
+"""Control steps an ended live episode stays on screen before it starts again."""
+
+
+def live_step(sim: Any, act: Any, observation: str, dragged: dict[int, np.ndarray]) -> Any:
+    """One control step of the live viewer: the movers the user dragged are pinned where they
+    are, the controller sees the simulator's own observation and ``Simulator.step`` moves the
+    robot (the same code as an evaluation episode); the movers are put where the step left
+    them, for drawing. The step's state."""
+    for k, xy in dragged.items():
+        sim.pin_mover(k, xy)
+    state = sim.state()
+    obs = getattr(state, observation)[0]
+    if not state.done[0]:
+        state = sim.step(np.clip(np.nan_to_num(act(obs)), -1, 1)[None])
+    sim.show()
+    return state
+
+
+def _live(viewer, sim: Any, info: Any, keys: _Keys, speed: float, end) -> None:
+    from neatnc_mj import algorithms
+
+    observation = info.spec.get("observation") or algorithms.get(info.spec["algo"]).observation
     act = _policy(info)
-    hit = int(m.sensor_adr[m.sensor(ROBOT_PREFIX + "hit").id])
-    dragged: set[int] = set()
+    m, d = sim.model, sim.data
+    dragged: dict[int, np.ndarray] = {}
     body_of = {int(m.body_mocapid[b]): b for b in range(m.nbody) if m.body_mocapid[b] >= 0}
-    path = [d.qpos[:2].copy()]
-    step = 0
+    path, step, ended = [sim.state().pose[0, :2]], 0, 0
     while _running(viewer, end):
         t0 = time.monotonic()
         if not keys.paused or keys.steps > 0:
             keys.steps = max(0, keys.steps - 1)
             with viewer.lock():
                 if viewer.perturb.active:
-                    dragged |= {k for k, b in body_of.items() if b == viewer.perturb.select}
-                sim.advance_movers()
-                movers = sim.mover_positions()
-                for k in range(m.nmocap):
-                    if k not in dragged:
-                        d.mocap_pos[k, :2] = movers[k]
-                mujoco.mj_forward(m, d)
-                obs, cells = _observe(sim, d, observation)
-                if d.sensordata[hit] > 0:  # touching a wall or mover: stop until dragged free
-                    d.ctrl[:2] = 0.0
-                else:
-                    v, w = commands(np.clip(np.nan_to_num(act(obs)), -1, 1)[None])
-                    d.ctrl[:2] = np.concatenate(wheel_speeds(v, w))
-                mujoco.mj_step(m, d, nstep=sim.substeps)
-                path.append(d.qpos[:2].copy())
+                    for k, b in body_of.items():
+                        if b == viewer.perturb.select:
+                            dragged[k] = d.mocap_pos[k, :2].copy()
+                for k in dragged:  # a dragged mover stays where it is left
+                    dragged[k] = d.mocap_pos[k, :2].copy()
+                state = live_step(sim, act, observation, dragged)
+                path.append(state.pose[0, :2])
                 _draw_path(viewer.user_scn, np.array(path))
             step += 1
-            _panel(viewer, cells, step, None)
+            ended = ended + 1 if state.done[0] else 0
+            if ended > RESTART_STEPS:  # collided or arrived: start again from the start
+                with viewer.lock():
+                    sim.reset(seed=int(info.spec["seed"]))
+                path, step, ended = [sim.state().pose[0, :2]], 0, 0
+            _panel(viewer, state.cells[0], step, None)
         viewer.sync()
         time.sleep(max(0.0, 0.1 / speed - (time.monotonic() - t0)))
