@@ -3,9 +3,11 @@
 Replay (the default) re-simulates the winner's scored episode (checked against its stored
 fitness, as ``neatnc render`` does) and plays it in real time, or ``speed`` times faster, with the
 path drawn on the floor and the navigation-cell panel in a corner. Space pauses, the right and
-left arrows step one control step while paused. ``live`` runs the network in the viewer's own
-physics instead: drag the robot or a mover with the mouse (double-click, then Ctrl + right-drag)
-and the controller reacts; a dragged mover stays where it is left.
+left arrows step one control step while paused. ``live`` runs the controller instead, each
+control step ``Simulator.step`` on the MjData the viewer shows (``live_step``): drag the robot or
+a mover with the mouse (double-click, then Ctrl + right-drag) and the controller reacts; a dragged
+mover is pinned where it is left (``Simulator.pin_mover``); a collision or an arrival ends the
+episode, which starts again a second later.
 """
 
 from __future__ import annotations
