@@ -74,6 +74,8 @@ MOTIONS = ("physics", "kinematic")
 """How the robot moves: MuJoCo physics (wheels, motors, contacts), or the paper's 2D kinematics
 written into the robot's pose (a study factor: everything else, sensing included, unchanged)."""
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+STATE_SPEC = _STATE
+"""The MuJoCo state spec of ``Simulator.physics_state`` (``mj_setState`` takes it back)."""
 TOUCH_SLACK = 0.005
 """Slack (m) of the broadphase that decides which agents get a final-state contact check."""
 _CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS
@@ -310,6 +312,10 @@ class Simulator:
         else:
             self._pins[k] = np.array(xy, dtype=np.float64).reshape(2)
         self._clear = False  # the far test assumed the movers' law
+
+    def physics_state(self) -> np.ndarray:
+        """(n, nstate) copy of every agent's full MuJoCo state (``STATE_SPEC``)."""
+        return self._state.copy()
 
     def show(self) -> mujoco.MjData:
         """``data`` holding the robot's current state, the movers where they are and the

@@ -26,7 +26,7 @@ from neatnc_mj.envs import MazeEnv
 from neatnc_mj.envs.registration import ENV_IDS, MAX_EPISODE_STEPS
 from neatnc_mj.envs.vec_env import MazeVecEnv
 from neatnc_mj.robot import commands, wheel_speeds
-from neatnc_mj.sim import _STATE as STATE
+from neatnc_mj.sim import STATE_SPEC as STATE
 from neatnc_mj.world import MOVER_HEIGHT
 
 VEC_ENVS = 8
@@ -42,7 +42,7 @@ def physics_rate(maze: str, steps: int, seed: int) -> float:
     starts, ctrls, mocaps = [], [], []
     env.reset(seed=seed)
     for a in acts:
-        starts.append(sim._state[0].copy())
+        starts.append(sim.physics_state()[0])
         ctrls.append(wheel_speeds(*commands(a[None])))
         _, _, term, _, _ = env.step(a)
         mocaps.append(
