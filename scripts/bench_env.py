@@ -41,15 +41,17 @@ def physics_rate(maze: str, steps: int, seed: int) -> float:
     acts = np.random.default_rng(seed).uniform(-1, 1, (steps, 2))
     starts, ctrls, mocaps = [], [], []
     env.reset(seed=seed)
+    t = 0
     for a in acts:
         starts.append(sim.physics_state()[0])
         ctrls.append(wheel_speeds(*commands(a[None])))
         _, _, term, _, _ = env.step(a)
-        mocaps.append(
-            np.column_stack([env.state.movers, np.full(len(env.state.movers), MOVER_HEIGHT / 2)])
-        )
-        if term or env._t >= MAX_EPISODE_STEPS:
+        movers = env.state.movers
+        mocaps.append(np.column_stack([movers, np.full(len(movers), MOVER_HEIGHT / 2)]))
+        t += 1
+        if term or t >= MAX_EPISODE_STEPS:
             env.reset()
+            t = 0
     m, d = sim.model, mujoco.MjData(sim.model)
     env.close()
     t0 = time.process_time()
