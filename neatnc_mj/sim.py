@@ -481,7 +481,7 @@ class Simulator:
         self._synced = True
         bad = self._warnings[0].number + self._warnings[1].number + self._warnings[2].number
         if bad != self._bad or (
-            touched < 0 and not (abs(d.time - t_end) <= 1e-9 and math.isfinite(start.sum()))
+            touched < 0 and not (abs(d.time - t_end) <= 1e-9 and math.isfinite(sum(start.tolist())))
         ):
             self._bad = bad
             raise SimulationError(
