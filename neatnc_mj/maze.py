@@ -29,6 +29,14 @@ except ImportError:  # Python 3.10
     import tomli as tomllib
 
 ROBOT_RADIUS = 0.10
+ARENA = (8.0, 6.0)
+"""The paper's 800 x 600 px arena (m): its mazes', and generated and imported mazes' default."""
+WALL_THICKNESS = 0.2
+"""The paper's walls and border, 20 px thick (m): generated mazes' too."""
+GOAL_RADIUS = 0.20
+"""The paper's goal radius (m), every maze's that does not say otherwise."""
+MOVER_RADIUS = 0.15
+"""The paper's usual mover, 15 px in radius (m): generated mazes' movers."""
 MAX_SIZE = 1000.0
 """The largest arena side (m): a bound on what a maze file may ask MuJoCo to hold."""
 WALL_MARGIN = 1.0
@@ -182,11 +190,11 @@ def paper_maze(name: str | int) -> Maze:
     )
     return Maze(
         name=key,
-        size=(8.0, 6.0),
+        size=ARENA,
         walls=walls,
         start=(*_px_point(80, 100), 0.0),
         goal=_px_point(*goal),
-        goal_radius=0.20,
+        goal_radius=GOAL_RADIUS,
         see_zone=_px_box(zx, zx + zw, zy, zy + zh),
         movers=mv,
     )

@@ -24,15 +24,25 @@ from pathlib import Path
 
 import numpy as np
 
-from neatnc_mj.maze import ROBOT_RADIUS, Maze, MazeError, Mover, Wall, load_maze, paper_maze
+from neatnc_mj.maze import (
+    ARENA,
+    GOAL_RADIUS,
+    MOVER_RADIUS,
+    ROBOT_RADIUS,
+    WALL_THICKNESS,
+    Maze,
+    MazeError,
+    Mover,
+    Wall,
+    load_maze,
+    paper_maze,
+)
 
-SIZE = (8.0, 6.0)
-BORDER = 0.2
-THICK = 0.2
+SIZE = ARENA
+BORDER = WALL_THICKNESS
+THICK = WALL_THICKNESS
 MIN_CORRIDOR = 1.0
 """Narrowest free passage (m) a generated maze may have."""
-MOVER_RADIUS = 0.15
-GOAL_RADIUS = 0.20
 PREFIX = "random"
 
 

@@ -20,14 +20,12 @@ import math
 from collections import deque
 from pathlib import Path
 
-from neatnc_mj.maze import Maze, MazeError, Wall, _read_small
+from neatnc_mj.maze import ARENA, GOAL_RADIUS, Maze, MazeError, Wall, _read_small
 
 WALL = "*"
 FLOOR = " ."
 SPAWN = "P"
 GOAL = "G"
-GOAL_RADIUS = 0.20
-"""The goal's radius (m), as a generated maze's."""
 MAX_CELLS = 200
 """Rows or columns at most: a larger grid is not a maze for this robot."""
 
@@ -108,7 +106,7 @@ def _wall_boxes(rows: list[str]) -> list[tuple[int, int, int, int]]:
 def import_text(
     text: str,
     name: str,
-    size: tuple[float, float] = (8.0, 6.0),
+    size: tuple[float, float] = ARENA,
     min_corridor: float = 1.0,
     where: str = "maze text",
 ) -> Maze:
@@ -160,7 +158,7 @@ def import_text(
 
 
 def import_file(
-    path: str | Path, size: tuple[float, float] = (8.0, 6.0), min_corridor: float = 1.0
+    path: str | Path, size: tuple[float, float] = ARENA, min_corridor: float = 1.0
 ) -> Maze:
     """``import_text`` of a file (its stem names the maze); one-line errors for a missing,
     oversized, binary or malformed file."""
