@@ -13,6 +13,7 @@ An agent that has collided or arrived is frozen and costs no physics.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import mujoco
@@ -127,6 +128,7 @@ class Simulator:
         threads: int = 1,
         observe: tuple[str, ...] = ("cells", "radar"),
         motion: str = "physics",
+        profile: bool = False,
     ) -> None:
         if n_agents < 1:
             raise ValueError(f"n_agents must be >= 1, got {n_agents}")
@@ -199,6 +201,11 @@ class Simulator:
         self._out_state = np.zeros((n, k, self._nstate))
         self._out_sens = np.zeros((n, k, m.nsensordata))
         self.t = 0
+        self.profile = profile
+        """Time the steps' physics and sensing into ``timings`` (for benchmarks)."""
+        self.timings = {"physics_s": 0.0, "physics_agents": 0, "sensing_s": 0.0, "sensed": 0}
+        """With ``profile``: seconds in the steps' physics (``rollout`` or the one-robot path's
+        ``mj_step`` calls) and sensing, and the agent-steps each covered."""
         self.one_robot_path = True
         """Step a one-robot simulator in Python's own loop of ``mj_step1``/``mj_step2`` (the
         Gymnasium env's case: no ``rollout`` call, no n-agent bookkeeping); the same numbers bit
@@ -212,6 +219,10 @@ class Simulator:
         self._vec1 = np.zeros((8, 3))
         self._dist1 = np.empty(8)
         self.__dict__.setdefault("one_robot_path", True)
+        self.__dict__.setdefault("profile", False)
+        self.__dict__.setdefault(
+            "timings", {"physics_s": 0.0, "physics_agents": 0, "sensing_s": 0.0, "sensed": 0}
+        )
         mv = self._mv
         travel = np.abs(mv[:, 5]) * np.maximum(np.abs(mv[:, 3]), np.abs(mv[:, 4]))
         self._reach_r = mv[:, 2] + travel
@@ -313,6 +324,10 @@ class Simulator:
             self._pins[k] = np.array(xy, dtype=np.float64).reshape(2)
         self._clear = False  # the far test assumed the movers' law
 
+    def _timed(self, what: str, t0: float, agents: int) -> None:
+        self.timings[f"{what}_s"] += time.perf_counter() - t0
+        self.timings["physics_agents" if what == "physics" else "sensed"] += agents
+
     def physics_state(self) -> np.ndarray:
         """(n, nstate) copy of every agent's full MuJoCo state (``STATE_SPEC``)."""
         return self._state.copy()
@@ -395,6 +410,7 @@ class Simulator:
             )
             states, sens = self._out_state[:r], self._out_sens[:r]
             start = self._state[running]
+            t0 = time.perf_counter() if self.profile else 0.0
             self._rollout.rollout(
                 [self.model] * r,
                 self._threads,
@@ -406,6 +422,8 @@ class Simulator:
                 state=states,
                 sensordata=sens,
             )
+            if self.profile:
+                self._timed("physics", t0, r)
         if nm:
             self.advance_movers()
         self.t += 1
@@ -453,6 +471,7 @@ class Simulator:
         v["ctrl"][:] = (speed - half) / ROLLING_RADIUS, (speed + half) / ROLLING_RADIUS
         touched = -1
         prev = self._pose[:1, :2].copy()
+        t0 = time.perf_counter() if self.profile else 0.0
         if self._clear:
             # nothing within reach during the step (``_sense_one`` measured it at this pose and
             # these movers): no contact, so the movers' glide cannot change the robot's
@@ -473,6 +492,8 @@ class Simulator:
                     touched = j
                     break
                 mujoco.mj_step2(m, d)
+        if self.profile:
+            self._timed("physics", t0, 1)
         if nm:
             self.advance_movers()
         self.t += 1
@@ -489,7 +510,10 @@ class Simulator:
                 f"{self.t} in maze {self.maze.name!r}; try a smaller timestep"
             )
         self._collided[0] = touched >= 0
+        t0 = time.perf_counter() if self.profile else 0.0
         self._sense_one(0, touched >= 0, prev)
+        if self.profile:
+            self._timed("sensing", t0, 1)
         return self.state()
 
     def _step_kinematic(self, a: np.ndarray, running: np.ndarray) -> State:
@@ -521,7 +545,10 @@ class Simulator:
 
     def _finish_step(self, running: np.ndarray, prev: np.ndarray) -> State:
         """Sense the agents that ran, add their path, and mark leaving the arena and arriving."""
+        t0 = time.perf_counter() if self.profile else 0.0
         self._sense(running, self._collided[running])
+        if self.profile:
+            self._timed("sensing", t0, len(running))
         w, h = self.maze.size
         kernels.finish_step(
             running,

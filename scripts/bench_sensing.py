@@ -2,11 +2,12 @@
 
 For each maze and each ``--cells`` model, a ``--agents`` Simulator is driven for ``--steps``
 control steps with smooth random commands (all agents are reset when every one has stopped).
-Inside ``Simulator.step`` the two calls that do the work are timed by wrapping them on the
-instance:
+The simulator's own profile (``Simulator(..., profile=True)``, ``sim.timings``) times the two
+parts of every step:
 
-* physics: ``sim._rollout.rollout`` (the 10 substeps of every running agent, in C);
-* sensing: ``sim._sense`` (pose, final-state contact check, radar and/or cells).
+* physics: ``mujoco.rollout`` (the 10 substeps of every running agent, in C), or a one-robot
+  simulator's ``mj_step`` calls;
+* sensing: pose, final-state contact check, radar and/or cells.
 
 Both are divided by the number of running agents, so the figures are per agent-step, and their
 ratio is measured in the same process. ``--observe`` chooses what is sensed: ``cells`` (NEAT-NC,
@@ -26,61 +27,32 @@ from neatnc_mj.maze import PAPER_MAZES, paper_maze
 from neatnc_mj.sim import Simulator
 
 
-class _Timed:
-    """Calls ``fn`` and adds its wall time to ``total``; counts running agents via ``count``."""
-
-    def __init__(self, fn, count):
-        self.fn, self.count, self.total, self.agents = fn, count, 0.0, 0
-
-    def __call__(self, *args, **kwargs):
-        t0 = time.perf_counter()
-        out = self.fn(*args, **kwargs)
-        self.total += time.perf_counter() - t0
-        self.agents += self.count(*args, **kwargs)
-        return out
-
-
-class _TimedRollout:
-    """A stand-in for ``sim._rollout`` whose ``rollout`` method is timed."""
-
-    def __init__(self, inner):
-        self._inner = inner
-        self.rollout = _Timed(
-            inner.rollout, lambda model, data, initial_state, *a, **k: len(initial_state)
-        )
-
-    def close(self):
-        self._inner.close()
-
-
 def bench(
     name: str, agents: int, steps: int, seed: int, cells: str, observe: tuple[str, ...]
 ) -> dict[str, float]:
     """Per agent-step times (microseconds) for one maze and border-cell model."""
-    sim = Simulator(paper_maze(name), agents, seed=seed, cells=cells, observe=observe)
+    sim = Simulator(paper_maze(name), agents, seed=seed, cells=cells, observe=observe, profile=True)
     rng = np.random.default_rng(seed)
-    sim.reset()
-    sim._rollout = _TimedRollout(sim._rollout)
-    sim._sense = _Timed(sim._sense, lambda idx, known: len(idx))
+    state = sim.reset()
     step_time, running_total = 0.0, 0
     act = rng.uniform(-1, 1, (agents, 2))
     for _ in range(steps):
         act = np.clip(act + rng.normal(0, 0.3, act.shape), -1, 1)
         act[:, 1] = np.maximum(act[:, 1], 0.0)  # mostly driving forward
-        running = np.flatnonzero(~(sim._collided | sim._arrived))
-        if not len(running):
-            timed, sim._sense = sim._sense, sim._sense.fn  # keep reset()'s sensing out
-            sim.reset()
-            sim._sense = timed
-            running = np.arange(agents)
+        running = int((~state.done).sum())
+        if not running:
+            state, running = sim.reset(), agents  # the profile times steps only
         t0 = time.perf_counter()
-        sim.step(act)
+        state = sim.step(act)
         step_time += time.perf_counter() - t0
-        running_total += len(running)
+        running_total += running
     sim.close()
-    phys = sim._rollout.rollout.total / sim._rollout.rollout.agents
-    sense = sim._sense.total / sim._sense.agents
-    out = {"step": step_time / running_total, "physics": phys, "sensing": sense}
+    t = sim.timings
+    out = {
+        "step": step_time / running_total,
+        "physics": t["physics_s"] / t["physics_agents"],
+        "sensing": t["sensing_s"] / t["sensed"],
+    }
     out = {k: 1e6 * v for k, v in out.items()}
     out["agent_steps"] = running_total
     return out

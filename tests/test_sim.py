@@ -369,3 +369,17 @@ def test_a_pickled_one_robot_simulator_goes_on_exactly() -> None:
         want, got = sim.step(a[None]), copy.step(a[None])
         assert (want.pose == got.pose).all() and (want.cells == got.cells).all()
         assert (sim._state == copy._state).all()
+
+
+@pytest.mark.parametrize("n", [1, 3])
+def test_the_profile_times_physics_and_sensing_of_every_running_agent(n: int) -> None:
+    sim = Simulator(arena(), n, seed=0, profile=True)
+    sim.reset()
+    running = 0
+    for _ in range(5):
+        running += int((~sim.state().done).sum())
+        sim.step(np.tile(FULL_AHEAD, (n, 1)))
+    t = sim.timings
+    assert t["physics_agents"] == t["sensed"] == running == 5 * n
+    assert t["physics_s"] > 0 and t["sensing_s"] > 0
+    assert Simulator(arena(), n).timings["physics_s"] == 0.0  # off by default
