@@ -45,11 +45,11 @@ class Response:
 
 def from_rest(v: float, omega: float, seconds: float = 1.5, timestep: float = TIMESTEP) -> Response:
     """Drive the settled robot from rest with a constant (v, omega) command."""
-    from neatnc_mj.sim import _STATE, settled_state
+    from neatnc_mj.sim import STATE_SPEC, settled_state
 
     m = build_model(OPEN, timestep=timestep)
     d = mujoco.MjData(m)
-    mujoco.mj_setState(m, d, settled_state(m, d), _STATE)
+    mujoco.mj_setState(m, d, settled_state(m, d), STATE_SPEC)
     wl, wr = wheel_speeds(np.array([v]), np.array([omega]))
     d.ctrl[:] = [wl[0], wr[0]]
     ids = [m.body("robot/left_wheel").id, m.body("robot/right_wheel").id]
