@@ -66,6 +66,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
             validation_mazes=args.validation_mazes,
             curriculum_mazes=args.curriculum_mazes,
             curriculum_generations=args.curriculum_generations,
+            novelty=args.novelty,
         )
         name = "multi" if args.train_mazes else Path(str(args.maze)).stem
         out = Path(args.out or f"runs/{args.algo}-{name}-s{args.seed}")
@@ -172,6 +173,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=0,
         metavar="G",
         help="generations on --curriculum-mazes before --train-mazes (0: no curriculum)",
+    )
+    s.add_argument(
+        "--novelty",
+        action="store_true",
+        help="novelty search (Lehman and Stanley): breed genomes for the novelty of their "
+        "behaviour (where they end, which 1 m cells they pass; an archive of past ones); the "
+        "fitness still picks the winner",
     )
     s.add_argument(
         "--validation-mazes",

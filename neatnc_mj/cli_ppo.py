@@ -36,12 +36,6 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
         )
         name = "multi" if args.train_mazes else Path(str(args.maze)).stem
         out = Path(args.out or f"runs/ppo-{name}-s{args.seed}")
-    if not args.quiet:
-        print(
-            f"torch     {TRAIN_THREADS} thread for acting and updates (measured here: as fast as "
-            "2 on a quiet 2-core machine, 3 x faster on a busy one)",
-            file=sys.stderr,
-        )
     bars: list[tqdm] = []
 
     def on_progress(done: int, total: int) -> None:
@@ -80,6 +74,8 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
         f"path {r['path_length']:.0f} cm\n"
         f"cost      {r['wall_time_s']:.1f} s ({r['agent_steps'] / max(r['wall_time_s'], 1e-9):,.0f}"
         f" steps/s)\n"
+        f"torch     {TRAIN_THREADS} thread for acting and updates (measured: as fast as 2 on a "
+        "quiet 2-core machine, 3 x faster on a busy one)\n"
         f"files     {out}/result.json, model.zip, checkpoint.pkl, checkpoint.json"
     )
 

@@ -55,6 +55,11 @@ class EpisodeResult:
     """Control steps each agent ran."""
     agent_steps: int
     traces: dict[int, Trace] = field(default_factory=dict)
+    end: np.ndarray | None = None
+    """(n, 2) where each agent ended (m)."""
+    passed: np.ndarray | None = None
+    """(n, cells) bool: the arena cells (``novelty.cell_index``) each agent passed, with
+    ``passed_cells``; None otherwise."""
 
     def summary(self, i: int) -> dict[str, Any]:
         """Metrics of agent ``i`` as plain numbers."""
@@ -77,9 +82,11 @@ def run_episode(
     max_steps: int = fit.EPISODE_STEPS,
     record: Sequence[int] = (),
     fitness: str = "paper",
+    passed_cells: bool = False,
 ) -> EpisodeResult:
     """Drive ``sim``'s agents with ``policies`` (one each, reset by the caller) for one episode;
-    ``fitness`` names the displacement term (``fitness.FITNESSES``)."""
+    ``fitness`` names the displacement term (``fitness.FITNESSES``); ``passed_cells`` records
+    the arena cells each agent passed (novelty search's behaviour)."""
     if observation not in OBSERVATIONS:
         raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
     n = sim.n_agents
@@ -95,6 +102,13 @@ def run_episode(
     for i, tr in traces.items():
         tr.add(state, i, 0.0)
     actions = np.zeros((n, 2))
+    passed = None
+    if passed_cells:
+        from neatnc_mj.novelty import cell_index, grid_shape
+
+        cols, rows = grid_shape(maze.size)
+        passed = np.zeros((n, cols * rows), dtype=bool)
+        passed[np.arange(n), cell_index(state.pose[:, :2], maze.size)] = True
     # neat-python networks step together (same outputs bit for bit); anything else one by one
     batch = PopulationNet(policies) if supported(policies) else None
     for t in range(1, max_steps + 1):
@@ -117,6 +131,8 @@ def run_episode(
         )
         steps[idx] += 1
         state = new
+        if passed is not None:
+            passed[idx, cell_index(state.pose[idx, :2], maze.size)] = True
         if traces:
             tot = total.total
             for i, tr in traces.items():
@@ -131,6 +147,8 @@ def run_episode(
         steps=steps,
         agent_steps=int(steps.sum()),
         traces=traces,
+        end=state.pose[:, :2].copy(),
+        passed=passed,
     )
 
 
@@ -146,11 +164,19 @@ def evaluate(
     radar_range: float = RADAR_RANGE,
     motion: str = "physics",
     fitness: str = "paper",
+    passed_cells: bool = False,
 ) -> EpisodeResult:
     """One episode of ``policies`` in a fresh simulator of ``maze`` (``cells``,
     ``radar_range`` and ``motion`` as ``Simulator``'s)."""
     options = {"cells": cells, "radar_range": radar_range, "motion": motion}
     with Simulator(maze, len(policies), observe=(observation,), **options) as sim:
         return run_episode(
-            sim, policies, observation, phases, max_steps=max_steps, record=record, fitness=fitness
+            sim,
+            policies,
+            observation,
+            phases,
+            max_steps=max_steps,
+            record=record,
+            fitness=fitness,
+            passed_cells=passed_cells,
         )

@@ -27,7 +27,7 @@ import mujoco
 import neat
 import numpy as np
 
-from neatnc_mj import __version__, algorithms
+from neatnc_mj import __version__, algorithms, novelty
 from neatnc_mj.border import DEFAULT_CELLS, check_sensing
 from neatnc_mj.episode import EpisodeResult, evaluate
 from neatnc_mj.errors import NeatncError
@@ -184,6 +184,8 @@ def merge(parts: Sequence[EpisodeResult]) -> EpisodeResult:
         collided=cat([p.collided for p in parts]),
         steps=cat([p.steps for p in parts]),
         agent_steps=sum(p.agent_steps for p in parts),
+        end=cat([p.end for p in parts]) if parts[0].end is not None else None,
+        passed=cat([p.passed for p in parts]) if parts[0].passed is not None else None,
     )
 
 
@@ -297,12 +299,16 @@ class RunSpec:
     """A maze set that picks the winner: every generation its ``VALIDATE_TOP`` best genomes drive
     in each of these mazes (one fixed mover draw each), and the winner is the genome with the
     best mean fitness there over the run, not the luckiest on its own training draw."""
+    novelty: bool = False
+    """Novelty search (``neatnc_mj.novelty``): genomes are bred for the novelty of their
+    behaviour (where they end, which cells they pass); the fitness still picks the winner."""
 
     @property
     def options(self) -> dict[str, Any]:
         """The episode's options of this run (simulator and fitness)."""
         opts = {"cells": self.cells, "radar_range": self.radar_range, "motion": self.motion}
-        return opts | ({"fitness": self.fitness} if self.fitness != "paper" else {})
+        opts |= {"fitness": self.fitness} if self.fitness != "paper" else {}
+        return opts | ({"passed_cells": True} if self.novelty else {})
 
 
 VALIDATE_TOP = 5
@@ -584,6 +590,16 @@ def generation_phases(seed: int, n_movers: int, generation: int) -> np.ndarray:
     return draw_phases(rng, n_movers)
 
 
+def _novelty_scores(ckpt: dict[str, Any], parts: Sequence[EpisodeResult]) -> np.ndarray:
+    """The genomes' novelty (``neatnc_mj.novelty``) in this generation's episodes, against the
+    run's archive, which the generation's most novel behaviours then join."""
+    beh = novelty.behaviour([p.end for p in parts], [p.passed for p in parts])
+    archive = np.array(ckpt.get("archive") or [], dtype=np.float64).reshape(-1, beh.shape[1])
+    scores = novelty.novelty(beh, archive)
+    ckpt["archive"] = novelty.grow_archive(archive, beh, scores).tolist()
+    return scores
+
+
 def _save_checkpoint(files: dict[str, Path], spec: RunSpec, ckpt: dict[str, Any]) -> None:
     from neatnc_mj.runjson import write_run_json
 
@@ -648,7 +664,6 @@ def _loop(
                 g.fitness = float(res.fitness[i])
                 if g.fitness > items[best_i][1].fitness:
                     best_i = i
-            best = items[best_i][1]
             cand, validated = best_i, None
             if val is not None:  # the generation's best few drive in the validation set
                 top = sorted(range(len(items)), key=lambda i: -items[i][1].fitness)[:VALIDATE_TOP]
@@ -690,6 +705,11 @@ def _loop(
                 and pop.fitness_criterion(g.fitness for _, g in items) >= cfg.fitness_threshold
             )
             last = solved or gen + 1 >= spec.generations
+            novel = None
+            if spec.novelty:  # breed for novelty: the fitness has picked the best above
+                novel = _novelty_scores(ckpt, per_maze if per_maze is not None else [res])
+                for i, (_, g) in enumerate(items):
+                    g.fitness = float(novel[i])
             if not last:
                 try:
                     pop.population = pop.reproduction.reproduce(
@@ -716,7 +736,7 @@ def _loop(
             ckpt["wall_time_s"] += time.perf_counter() - t0
             stats = {
                 "generation": gen,
-                "best_fitness": best.fitness,
+                "best_fitness": float(res.fitness[best_i]),
                 "mean_fitness": float(np.mean(res.fitness)),
                 "species": len(pop.species.species),
                 "arrived": int(res.arrived.sum()),
@@ -732,6 +752,12 @@ def _loop(
                 ckpt["maze_rng"] = mrng.bit_generator.state
             if validated is not None:
                 stats["validation"] = validated
+            if novel is not None:
+                stats["novelty"] = {
+                    "mean": float(np.mean(novel)),
+                    "max": float(np.max(novel)),
+                    "archive": len(ckpt["archive"]),
+                }
             ckpt["history"].append(stats)
             ckpt["last"] = stats
             ckpt["generation"] = gen + 1
