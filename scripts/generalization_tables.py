@@ -23,6 +23,7 @@ from neatnc_mj.evaluate import success_interval
 
 LABELS = {"neat-nc": "NEAT-NC (cells)", "neat": "NEAT (radar)", "ppo-radar": "PPO (radar)"}
 LABELS["ppo-cells"] = "PPO (cells)"
+LABELS["ppo-cells-geo"] = "PPO (cells), geodesic reward"
 LABELS["neat-nc-g30"] = "NEAT-NC (cells), 30 generations"
 LABELS["neat-nc-geo"] = "NEAT-NC (cells), geodesic fitness"
 LABELS["neat-nc-geo-k6"] = "NEAT-NC (cells), geodesic fitness, 6 mazes per generation"
@@ -33,6 +34,7 @@ LABELS["neat-nc-geo-g30-v"] = (
 )
 LABELS["neat-nc-geo-v"] = "NEAT-NC (cells), geodesic fitness, winner picked on 20 validation mazes"
 LABELS["neat-nc-geo-m3"] = "NEAT-NC (cells), geodesic fitness, 3 movers per training maze"
+LABELS["neat-nc-geo-c4"] = "NEAT-NC (cells), geodesic fitness, 4 generations in 2 x 2 mazes first"
 LABELS["wall-follower"] = "wall follower (cells, written; not trained)"
 LABELS["wall-follower-nomovers"] = "wall follower, the same mazes without their mover"
 LABELS["bug2"] = "Bug2 (cells, written; not trained)"

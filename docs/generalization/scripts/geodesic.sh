@@ -3,8 +3,11 @@
 # everything else as the pilot (30 training mazes, K = 3 per generation, paper budget), evaluated
 # on the same 100 held-out mazes and the paper's three. K=, POP=, GENS= change the recipe, VAL=1
 # picks the winner on 20 validation mazes (--validation-mazes random:20@500:movers=1), M=N trains
-# in the same 30 mazes with N movers each instead of one (the folder's name says which:
-# neat-nc-geo[-kK][-pPOP][-gGENS][-v][-mN]-sS); SEEDS= picks seeds.
+# in the same 30 mazes with N movers each instead of one, CUR=G spends the first G generations
+# in 30 small mazes (2 x 2 cells, one mover each: --curriculum-mazes
+# random:30@2000:cols=2:rows=2:movers=1) and the rest in the 30 training mazes, NOV=1 breeds for
+# novelty (evolve --novelty; the fitness still picks the winner). The folder's name says which:
+# neat-nc-geo[-kK][-pPOP][-gGENS][-v][-mN][-cG][-n]-sS; SEEDS= picks seeds.
 # Resumable; one core per shell.
 cd "$(dirname "$0")/../../.." && { [ ! -f .venv/bin/activate ] || . .venv/bin/activate; }
 M=${M:-1}; TRAIN="random:30@0:movers=$M"; HELD="random:100@1000:movers=1"
@@ -12,6 +15,8 @@ K=${K:-3}; POP=${POP:-50}; GENS=${GENS:-10}; VALSET="random:20@500:movers=1"
 TAG=""; [ "$K" = 3 ] || TAG="$TAG-k$K"; [ "$POP" = 50 ] || TAG="$TAG-p$POP"; [ "$GENS" = 10 ] || TAG="$TAG-g$GENS"
 EXTRA=(); [ -z "$VAL" ] || { TAG="$TAG-v"; EXTRA=(--validation-mazes "$VALSET"); }
 [ "$M" = 1 ] || TAG="$TAG-m$M"
+[ -z "$CUR" ] || { TAG="$TAG-c$CUR"; EXTRA+=(--curriculum-mazes "random:30@2000:cols=2:rows=2:movers=1" --curriculum-generations "$CUR"); }
+[ -z "$NOV" ] || { TAG="$TAG-n"; EXTRA+=(--novelty); }
 for s in ${SEEDS:-0 1 2 3 4}; do
   d=runs/gen/neat-nc-geo$TAG-s$s
   [ -f $d/result.json ] || neatnc evolve --algo neat-nc --fitness geodesic --train-mazes "$TRAIN" \
