@@ -16,6 +16,7 @@ import multiprocessing as mp
 import os
 import platform
 import random
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, replace
@@ -189,7 +190,29 @@ def merge(parts: Sequence[EpisodeResult]) -> EpisodeResult:
     )
 
 
+def _take(r: EpisodeResult, order: np.ndarray) -> EpisodeResult:
+    """``r``'s agents in ``order`` (the genomes' order after a round-robin split)."""
+    if (order == np.arange(len(order))).all():
+        return r
+    return EpisodeResult(
+        fitness=r.fitness[order],
+        terms={k: v[order] for k, v in r.terms.items()},
+        path_length=r.path_length[order],
+        arrived=r.arrived[order],
+        collided=r.collided[order],
+        steps=r.steps[order],
+        agent_steps=r.agent_steps,
+        end=None if r.end is None else r.end[order],
+        passed=None if r.passed is None else r.passed[order],
+    )
+
+
 BACKENDS = ("local", "ray")
+WORKER_START = "fork" if sys.platform == "linux" else "spawn"
+"""How the local workers start. Forked, they begin at once with everything the run has loaded
+(spawned, each imports the package, MuJoCo and numba's kernels again: 0.6-0.9 s, a tenth of a
+paper-budget run, ``scripts/bench_evolve.py``); they touch no OpenGL and no thread of the parent.
+Elsewhere than Linux, spawn (fork is unsafe on macOS)."""
 
 
 class Evaluator:
@@ -225,7 +248,7 @@ class Evaluator:
             self._ray = (ray, ray.remote(num_cpus=1)(_eval_task))
             random.setstate(state)
         elif workers > 1:
-            self._pool = mp.get_context("spawn").Pool(workers)
+            self._pool = mp.get_context(WORKER_START).Pool(workers)
 
     def __call__(
         self, genomes: Sequence[Any], phases: np.ndarray, maze: Maze | None = None
@@ -239,7 +262,11 @@ class Evaluator:
         """One episode of every genome in each (maze, phases) of ``episodes``: all mazes' chunks
         go to the workers as one batch (a worker that finishes a chunk takes the next), and the
         results are those of one maze at a time."""
-        chunks = [list(c) for c in np.array_split(np.arange(len(genomes)), self.workers) if len(c)]
+        # round robin: a species' genomes are neighbours in the population and often drive
+        # alike (long or short episodes), so contiguous halves would load one worker more
+        chunks = [list(range(len(genomes)))[w :: self.workers] for w in range(self.workers)]
+        chunks = [c for c in chunks if c]
+        order = np.argsort(np.concatenate(chunks), kind="stable")  # back to the genomes' order
         tasks = [
             (maze, self.algo, self.config_path, [genomes[i] for i in c], ph, (), self.options)
             for maze, ph in episodes
@@ -255,7 +282,7 @@ class Evaluator:
         else:
             done = self._pool.map(_eval_task, tasks, chunksize=1)
         k = len(chunks)
-        return [merge(done[i : i + k]) for i in range(0, len(done), k)]
+        return [_take(merge(done[i : i + k]), order) for i in range(0, len(done), k)]
 
     def close(self) -> None:
         if self._pool is not None:

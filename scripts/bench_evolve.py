@@ -28,7 +28,7 @@ from typing import Any
 
 from mujoco import rollout
 
-from neatnc_mj.evolve import RunSpec, evolve
+from neatnc_mj.evolve import WORKER_START, RunSpec, evolve
 
 _FIRST_USE = """
 import time
@@ -74,7 +74,7 @@ def ceiling(workers: int, steps: int = 200_000, repeats: int = 5) -> float:
     """Median over ``repeats`` of: ``workers`` processes of bare physics at once, as a
     fraction of ``workers`` times one process alone."""
     ratios = []
-    with mp.get_context("spawn").Pool(workers) as pool:
+    with mp.get_context(WORKER_START).Pool(workers) as pool:
         pool.map(bare_physics, [1000] * workers)
         for _ in range(repeats):
             alone = pool.apply(bare_physics, (steps,))
@@ -107,9 +107,10 @@ def _ready(_: int) -> int:
 
 
 def worker_start(workers: int) -> float:
-    """Seconds from creating the pool until every worker has imported the package."""
+    """Seconds from creating the pool (as evolution's Evaluator starts it) until every worker
+    has the package imported."""
     t0 = time.perf_counter()
-    with mp.get_context("spawn").Pool(workers) as pool:
+    with mp.get_context(WORKER_START).Pool(workers) as pool:
         pool.map(_ready, range(workers), chunksize=1)
         return time.perf_counter() - t0
 
@@ -193,7 +194,8 @@ def main() -> None:
     )
     print(
         f"machine ceiling  : {a.workers} processes of bare mj_step at once run at {top:.0%} of "
-        f"{a.workers} x one alone"
+        f"{a.workers} x one alone: the {a.workers}-worker efficiency is {eff / top:.0%} of it "
+        f"(workers started by {WORKER_START})"
     )
     print(
         f"start-up         : importing the package {imports:.2f} s; the compiled kernels' first "
