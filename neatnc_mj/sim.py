@@ -597,14 +597,6 @@ class Simulator:
         self._sense(np.array([i]), np.zeros(1, dtype=bool))
         return self.state()
 
-    def _may_touch(self, xy: np.ndarray, movers: np.ndarray) -> np.ndarray:
-        """Whether the chassis at centres ``xy`` (n, 2) can be in contact with a wall or a mover
-        (``movers``: (n_movers, 2) shared, or (n, n_movers, 2) per agent): a
-        conservative 2D broadphase (walls and movers are vertical prisms taller than the robot),
-        with 5 mm to spare for a tilted chassis; MuJoCo decides the contact itself."""
-        each = movers if movers.ndim == 3 else np.broadcast_to(movers, (len(xy), *movers.shape))
-        return kernels.may_touch(xy, self._walls, each, self._mv[:, 2], RADIUS + TOUCH_SLACK)
-
     def _sense(self, idx: np.ndarray, known_hit: np.ndarray) -> None:
         """Pose, speed, final-state contact check, radar and cells for agents ``idx``."""
         fan = getattr(self.border, "fan", None) if self._want_cells else None

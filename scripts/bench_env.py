@@ -20,11 +20,11 @@ from collections.abc import Callable
 import gymnasium as gym
 import mujoco
 import numpy as np
+from bench_ppo import vec_env_rate  # scripts/ is on the path of a script run from it
 
 import neatnc_mj  # noqa: F401  (registers the ids)
 from neatnc_mj.envs import MazeEnv
 from neatnc_mj.envs.registration import ENV_IDS, MAX_EPISODE_STEPS
-from neatnc_mj.envs.vec_env import MazeVecEnv
 from neatnc_mj.robot import commands, wheel_speeds
 from neatnc_mj.sim import STATE_SPEC as STATE
 from neatnc_mj.world import MOVER_HEIGHT
@@ -92,20 +92,6 @@ def make_vec_rate(env_id: str, observation: str, steps: int, seed: int) -> float
     return rate
 
 
-def sb3_rate(maze: str, observation: str, steps: int, seed: int) -> float:
-    """Random-action env steps per second of SB3's ``MazeVecEnv``."""
-    venv = MazeVecEnv(maze, VEC_ENVS, observation=observation)
-    venv.seed(seed)
-    venv.reset()
-    acts = np.random.default_rng(seed).uniform(-1, 1, (steps // VEC_ENVS, VEC_ENVS, 2))
-    t0 = time.process_time()
-    for a in acts:
-        venv.step(a)
-    rate = len(acts) * VEC_ENVS / (time.process_time() - t0)
-    venv.close()
-    return rate
-
-
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ids = {maze: env_id for env_id, maze in ENV_IDS.items()}
@@ -123,7 +109,9 @@ def main() -> None:
         cases[f"gym.make_vec({VEC_ENVS}), {obs}"] = lambda o=obs: make_vec_rate(
             env_id, o, a.steps, a.seed
         )
-        cases[f"MazeVecEnv({VEC_ENVS}), {obs}"] = lambda o=obs: sb3_rate(a.maze, o, a.steps, a.seed)
+        cases[f"MazeVecEnv({VEC_ENVS}), {obs}"] = lambda o=obs: vec_env_rate(
+            a.maze, VEC_ENVS, a.steps, a.seed, o, time.process_time
+        )
     for f in cases.values():  # warm up: compiled kernels, first model builds
         f()
     rates: dict[str, list[float]] = {k: [] for k in cases}

@@ -39,16 +39,19 @@ def env_rate(maze: str, steps: int, seed: int) -> float:
     return rate
 
 
-def vec_env_rate(maze: str, n: int, steps: int, seed: int) -> float:
-    """Random-action env steps per second of a ``MazeVecEnv`` of ``n`` robots."""
-    venv = MazeVecEnv(maze, n)
+def vec_env_rate(
+    maze: str, n: int, steps: int, seed: int, observation: str = "radar", clock=time.perf_counter
+) -> float:
+    """Random-action env steps per second of a ``MazeVecEnv`` of ``n`` robots (``clock``: wall
+    time by default; ``scripts/bench_env.py`` passes the process's CPU time)."""
+    venv = MazeVecEnv(maze, n, observation=observation)
     venv.seed(seed)
     venv.reset()
     acts = np.random.default_rng(seed).uniform(-1, 1, (steps // n, n, 2))
-    t0 = time.perf_counter()
+    t0 = clock()
     for a in acts:
         venv.step(a)
-    rate = len(acts) * n / (time.perf_counter() - t0)
+    rate = len(acts) * n / (clock() - t0)
     venv.close()
     return rate
 

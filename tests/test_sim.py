@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from neatnc_mj import kernels
 from neatnc_mj.maze import Maze, Mover, Wall, paper_maze
 from neatnc_mj.robot import RADIUS
-from neatnc_mj.sim import SimulationError, Simulator
+from neatnc_mj.sim import TOUCH_SLACK, SimulationError, Simulator
 
 FULL_AHEAD = np.array([[0.0, 1.0]])
 STAND = np.array([[0.0, -1.0]])
@@ -258,7 +259,9 @@ def test_touch_broadphase_never_misses_a_mujoco_contact(maze_name: str) -> None:
         mujoco.mj_kinematics(m, d)
         mujoco.mj_collision(m, d)
         touch = any(chassis in (c.geom1, c.geom2) for c in d.contact[: d.ncon])
-        may = sim._may_touch(np.array([[x, y]]), movers)[0]
+        # the broadphase the simulator's sensing runs (inside kernels.sense_poses)
+        near = np.array([[x, y]]), sim._walls, np.asarray(movers)[None], sim._mv[:, 2]
+        may = kernels.may_touch(*near, RADIUS + TOUCH_SLACK)[0]
         found += touch
         flagged += may
         assert may or not touch, f"contact at ({x:.3f}, {y:.3f}) missed by the broadphase"
