@@ -124,3 +124,29 @@ def add_sensing_args(
             default=1.0,
             help="range of the 8 radar rays in m (the baselines' input; default 1.0)",
         )
+
+
+def _perturb_arg(text: str) -> str | None:
+    from neatnc_mj.perturb import PerturbError, parse_perturb
+
+    try:
+        p = parse_perturb(text)
+    except PerturbError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return p.spec if p is not None else None
+
+
+def add_perturb_arg(s: argparse.ArgumentParser, what: str) -> None:
+    """``--perturb SPEC``: the one spelling of the perturbations (``neatnc_mj.perturb``)."""
+    from neatnc_mj.perturb import PRESETS
+
+    s.add_argument(
+        "--perturb",
+        type=_perturb_arg,
+        default=None,
+        metavar="SPEC",
+        help=f"perturbations {what}: name=value or name=lo:hi (drawn per episode), comma "
+        "separated, from flip, radar_noise, radar_dropout, heading_noise, wheel_noise, motor, "
+        "delay, friction, mass, wheel_radius, mover_speed, timestep; or a preset "
+        f"({', '.join(PRESETS)}); see docs/robustness.md (default: none, the nominal robot)",
+    )

@@ -10,6 +10,7 @@ from typing import Any
 
 from neatnc_mj.cli_args import (
     add_fitness_arg,
+    add_perturb_arg,
     add_sensing_args,
     add_tensorboard_arg,
     add_trust_arg,
@@ -67,6 +68,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
             curriculum_mazes=args.curriculum_mazes,
             curriculum_generations=args.curriculum_generations,
             novelty=args.novelty,
+            perturb=args.perturb,
         )
         name = "multi" if args.train_mazes else Path(str(args.maze)).stem
         out = Path(args.out or f"runs/{args.algo}-{name}-s{args.seed}")
@@ -196,6 +198,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--config", help="your own neat-python INI instead of the shipped one")
     add_sensing_args(s)
     add_fitness_arg(s)
+    add_perturb_arg(s, "to evolve under (domain randomisation)")
     add_tensorboard_arg(s, "best and mean fitness, species, arrived, collided per generation")
     s.add_argument(
         "--workers",

@@ -83,10 +83,12 @@ def run_episode(
     record: Sequence[int] = (),
     fitness: str = "paper",
     passed_cells: bool = False,
+    perturb_seed: int | None = None,
 ) -> EpisodeResult:
     """Drive ``sim``'s agents with ``policies`` (one each, reset by the caller) for one episode;
     ``fitness`` names the displacement term (``fitness.FITNESSES``); ``passed_cells`` records
-    the arena cells each agent passed (novelty search's behaviour)."""
+    the arena cells each agent passed (novelty search's behaviour); ``perturb_seed`` seeds a
+    perturbed simulator's episode (``Simulator.reset``)."""
     if observation not in OBSERVATIONS:
         raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
     n = sim.n_agents
@@ -95,7 +97,7 @@ def run_episode(
     maze = sim.maze
     goal = np.asarray(maze.goal, dtype=np.float64)
     zone = np.asarray(maze.see_zone, dtype=np.float64)
-    state = sim.reset(phases=phases)
+    state = sim.reset(phases=phases, perturb_seed=perturb_seed)
     total = fit.Fitness(n, fit.distance_for(maze, fitness))
     steps = np.zeros(n, dtype=np.int64)
     traces = {i: Trace() for i in record}
@@ -165,10 +167,13 @@ def evaluate(
     motion: str = "physics",
     fitness: str = "paper",
     passed_cells: bool = False,
+    perturb: str | None = None,
+    perturb_seed: int | None = None,
 ) -> EpisodeResult:
     """One episode of ``policies`` in a fresh simulator of ``maze`` (``cells``,
-    ``radar_range`` and ``motion`` as ``Simulator``'s)."""
-    options = {"cells": cells, "radar_range": radar_range, "motion": motion}
+    ``radar_range``, ``motion`` and ``perturb`` as ``Simulator``'s; ``perturb_seed`` seeds the
+    episode's perturbations, by default 0)."""
+    options = {"cells": cells, "radar_range": radar_range, "motion": motion, "perturb": perturb}
     with Simulator(maze, len(policies), observe=(observation,), **options) as sim:
         return run_episode(
             sim,
@@ -179,4 +184,5 @@ def evaluate(
             record=record,
             fitness=fitness,
             passed_cells=passed_cells,
+            perturb_seed=perturb_seed if perturb_seed is not None or perturb is None else 0,
         )

@@ -45,6 +45,7 @@ from neatnc_mj.io import (
 )
 from neatnc_mj.maze import Maze, draw_phases, maze_from_dict, reset_phases
 from neatnc_mj.mazegen import resolve_maze
+from neatnc_mj.perturb import PerturbError, episode_seed, parse_perturb, reset_seed
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import MOTIONS
 
@@ -259,7 +260,8 @@ class Evaluator:
     def many(
         self, genomes: Sequence[Any], episodes: Sequence[tuple[Maze, np.ndarray]]
     ) -> list[EpisodeResult]:
-        """One episode of every genome in each (maze, phases) of ``episodes``: all mazes' chunks
+        """One episode of every genome in each (maze, phases) of ``episodes`` (or (maze, phases,
+        perturb_seed) for a perturbed run's episodes): all mazes' chunks
         go to the workers as one batch (a worker that finishes a chunk takes the next), and the
         results are those of one maze at a time."""
         # round robin: a species' genomes are neighbours in the population and often drive
@@ -268,8 +270,9 @@ class Evaluator:
         chunks = [c for c in chunks if c]
         order = np.argsort(np.concatenate(chunks), kind="stable")  # back to the genomes' order
         tasks = [
-            (maze, self.algo, self.config_path, [genomes[i] for i in c], ph, (), self.options)
-            for maze, ph in episodes
+            (maze, self.algo, self.config_path, [genomes[i] for i in c], ep[1], (), opts)
+            for ep in episodes
+            for maze, opts in [(ep[0], self._options(ep))]
             for c in chunks
         ]
         if self._ray is not None:
@@ -283,6 +286,12 @@ class Evaluator:
             done = self._pool.map(_eval_task, tasks, chunksize=1)
         k = len(chunks)
         return [_take(merge(done[i : i + k]), order) for i in range(0, len(done), k)]
+
+    def _options(self, episode: tuple) -> dict[str, Any]:
+        """The episode options of one (maze, phases[, perturb_seed]) episode."""
+        if len(episode) > 2 and episode[2] is not None:
+            return {**self.options, "perturb_seed": int(episode[2])}
+        return self.options
 
     def close(self) -> None:
         if self._pool is not None:
@@ -329,21 +338,36 @@ class RunSpec:
     novelty: bool = False
     """Novelty search (``neatnc_mj.novelty``): genomes are bred for the novelty of their
     behaviour (where they end, which cells they pass); the fitness still picks the winner."""
+    perturb: str | None = None
+    """Perturbations trained under (``neatnc_mj.perturb``; domain randomisation): each
+    generation's episodes draw theirs from a seed of the run's own generator."""
 
     @property
     def options(self) -> dict[str, Any]:
         """The episode's options of this run (simulator and fitness)."""
         opts = {"cells": self.cells, "radar_range": self.radar_range, "motion": self.motion}
         opts |= {"fitness": self.fitness} if self.fitness != "paper" else {}
+        opts |= {"perturb": self.perturb} if self.perturb else {}
         return opts | ({"passed_cells": True} if self.novelty else {})
+
+    def stored(self) -> dict[str, Any]:
+        """What ``run.json`` holds of the spec (a nominal run's without ``perturb``, as before
+        the option existed)."""
+        d = asdict(self)
+        return d if self.perturb else {k: v for k, v in d.items() if k != "perturb"}
 
 
 VALIDATE_TOP = 5
 """Genomes of each generation (its best on the training draw) that drive in the validation set."""
 
 
-def validation_episodes(mazes: Sequence[Maze]) -> list[tuple[Maze, np.ndarray]]:
-    """The fixed validation episodes: each maze once, movers as ``MazeEnv.reset(seed=0)``."""
+def validation_episodes(
+    mazes: Sequence[Maze], perturbed: bool = False
+) -> list[tuple[Maze, np.ndarray]]:
+    """The fixed validation episodes: each maze once, movers (and, ``perturbed``, the
+    perturbations) as ``MazeEnv.reset(seed=0)``."""
+    if perturbed:
+        return [(m, reset_phases(m, 0), reset_seed(len(m.movers), 0)) for m in mazes]
     return [(m, reset_phases(m, 0)) for m in mazes]
 
 
@@ -469,6 +493,13 @@ def _evolve(
             )
         if spec.motion not in MOTIONS:
             raise EvolveError(f"--motion must be one of {', '.join(MOTIONS)}, got {spec.motion!r}")
+        try:
+            pert = parse_perturb(spec.perturb)
+        except PerturbError as e:
+            raise EvolveError(f"--perturb: {e}") from None
+        spec = replace(spec, perturb=pert.spec if pert is not None else None)
+        if pert is not None and spec.motion != "physics" and pert.groups() - {"sensor"}:
+            raise EvolveError("--perturb: actuator and physics perturbations need --motion physics")
         train = None
         if spec.train_mazes:
             from neatnc_mj.mazegen import maze_set
@@ -554,6 +585,8 @@ def _evolve(
         }
         if spec.train_mazes:
             ckpt["maze_rng"] = maze_rng(spec.seed).bit_generator.state
+        if spec.perturb:
+            ckpt["perturb_rng"] = perturb_rng(spec.seed).bit_generator.state
         _save_checkpoint(files, spec, ckpt)
     writer = None
     if tensorboard is not None:
@@ -573,6 +606,12 @@ def _evolve(
 def world_rng(seed: int) -> np.random.Generator:
     """The generator that draws a run's mover phases, one draw per generation."""
     return np.random.default_rng(np.random.SeedSequence([seed, 0x6E63]))
+
+
+def perturb_rng(seed: int) -> np.random.Generator:
+    """The generator of a perturbed run's episode seeds, one per episode (apart from the
+    world's, so a run whose perturbations are all nominal is the nominal run, bit for bit)."""
+    return np.random.default_rng(np.random.SeedSequence([seed, 0x7072]))
 
 
 def maze_rng(seed: int) -> np.random.Generator:
@@ -630,7 +669,7 @@ def _novelty_scores(ckpt: dict[str, Any], parts: Sequence[EpisodeResult]) -> np.
 def _save_checkpoint(files: dict[str, Path], spec: RunSpec, ckpt: dict[str, Any]) -> None:
     from neatnc_mj.runjson import write_run_json
 
-    write_run_json(files["run.json"].parent, spec.algo, asdict(spec), versions())
+    write_run_json(files["run.json"].parent, spec.algo, spec.stored(), versions())
     write_signed_pickle(files["checkpoint.pkl"], ckpt)
     write_json(files["stats.json"], ckpt["history"])
 
@@ -661,11 +700,15 @@ def _loop(
         cur = train_set(files["curriculum.json"].parent, "curriculum.json")
     val = None
     if spec.validation_mazes:
-        val = validation_episodes(train_set(files["validation.json"].parent, "validation.json"))
-    mrng = None
+        vset = train_set(files["validation.json"].parent, "validation.json")
+        val = validation_episodes(vset, perturbed=bool(spec.perturb))
+    mrng = prng = None
     if train is not None:
         mrng = np.random.default_rng()
         mrng.bit_generator.state = ckpt["maze_rng"]
+    if spec.perturb:
+        prng = np.random.default_rng()
+        prng.bit_generator.state = ckpt["perturb_rng"]
     if on_generation is not None:
         on_generation(Progress(ckpt["generation"], spec.generations, ckpt.get("last")))
     try:
@@ -676,14 +719,16 @@ def _loop(
             genomes = [g for _, g in items]
             if train is None:
                 phases = draw_phases(world, len(maze.movers))
-                res = evaluator(genomes, phases)
+                pseeds = [episode_seed(prng)] if prng is not None else [None]
+                res = evaluator.many(genomes, [(maze, phases, pseeds[0])])[0]
                 chosen, per_maze = None, None
             else:  # the same K mazes for every genome, its fitness the mean of its episodes
                 now = cur if cur is not None and gen < spec.curriculum_generations else train
                 pick = mrng.choice(len(now), spec.mazes_per_generation, replace=False)
                 chosen = [now[int(i)] for i in pick]
                 phases = [draw_phases(world, len(m.movers)) for m in chosen]
-                per_maze = evaluator.many(genomes, list(zip(chosen, phases, strict=True)))
+                pseeds = [episode_seed(prng) if prng is not None else None for _ in chosen]
+                per_maze = evaluator.many(genomes, list(zip(chosen, phases, pseeds, strict=True)))
                 res = mean_result(per_maze)
             plist = phases.tolist() if chosen is None else [ph.tolist() for ph in phases]
             best_i = 0
@@ -717,6 +762,7 @@ def _loop(
                     "genome": copy.deepcopy(g_c),
                     "fitness": g_c.fitness,
                     "phases": plist,
+                    **({"perturb_seeds": pseeds} if prng is not None else {}),
                     "generation": gen,
                     **{k: v for k, v in res.summary(cand).items() if k != "fitness"},
                 }
@@ -773,6 +819,9 @@ def _loop(
                 "wall_time_s": ckpt["wall_time_s"],
                 "phases": plist,
             }
+            if prng is not None:
+                stats["perturb_seeds"] = pseeds
+                ckpt["perturb_rng"] = prng.bit_generator.state
             if chosen is not None:
                 stats["mazes"] = [m.name for m in chosen]
                 stats["per_maze"] = [r.summary(best_i) for r in per_maze]
@@ -832,6 +881,7 @@ def _finish(
         "cells": spec.cells,
         "radar_range": spec.radar_range,
         "motion": spec.motion,
+        **({"perturb": spec.perturb} if spec.perturb else {}),
         **(
             {
                 "train_mazes": spec.train_mazes,
@@ -928,12 +978,34 @@ def load_winner(run: str | Path) -> dict[str, Any]:
             raise EvolveError(f"{out / 'stats.json'} does not say the winner's mazes")
         w["mazes"] = [by_name[n] for n in st["mazes"]]
         w["phases"] = [np.asarray(ph, dtype=np.float64) for ph in st["phases"]]
+        w["perturb_seeds"] = _perturb_seeds(out, spec, st, len(w["mazes"]))
         return w
+    w["perturb_seeds"] = _perturb_seeds(out, spec, stats[gen] if gen < len(stats) else {}, 1)
     if gen < len(stats) and "phases" in stats[gen]:
         w["phases"] = np.asarray(stats[gen]["phases"], dtype=np.float64)
     else:  # a run from before the phases were recorded: drawn again from the seed
         w["phases"] = generation_phases(spec.seed, len(maze.movers), gen)
     return w
+
+
+def _perturb_seeds(out: Path, spec: RunSpec, st: dict[str, Any], n: int) -> list[int | None]:
+    """The perturbation seeds of a perturbed run's generation (``[None] * n`` for a nominal
+    run), checked to be ``n`` whole numbers."""
+    if not spec.perturb:
+        return [None] * n
+    seeds = st.get("perturb_seeds")
+    if (
+        not isinstance(seeds, list)
+        or len(seeds) != n
+        or not all(isinstance(x, int) and not isinstance(x, bool) for x in seeds)
+    ):
+        raise EvolveError(f"{out / 'stats.json'} does not say the winner's perturbation seeds")
+    return seeds
+
+
+def episode_options(spec: RunSpec, seed: int | None) -> dict[str, Any]:
+    """``spec.options`` for one episode whose perturbations are drawn from ``seed``."""
+    return spec.options | ({"perturb_seed": seed} if seed is not None else {})
 
 
 def evaluate_nets(
@@ -956,12 +1028,13 @@ def replay(run: str | Path) -> dict[str, Any]:
     spec, maze = _read_run(out)
     w = load_winner(out)
     if "mazes" not in w:
-        res = evaluate_nets(maze, spec.algo, [w["net"]], w["phases"], options=spec.options)
+        opts = episode_options(spec, w["perturb_seeds"][0])
+        res = evaluate_nets(maze, spec.algo, [w["net"]], w["phases"], options=opts)
         return _checked(out, w, {"generation": w["generation"], **res.summary(0)})
     per_maze = []
-    for m, ph in zip(w["mazes"], w["phases"], strict=True):
+    for m, ph, ps in zip(w["mazes"], w["phases"], w["perturb_seeds"], strict=True):
         net = load_winner(out)["net"]  # a fresh network for each episode
-        per_maze.append(evaluate_nets(m, spec.algo, [net], ph, options=spec.options))
+        per_maze.append(evaluate_nets(m, spec.algo, [net], ph, options=episode_options(spec, ps)))
     r = {
         "generation": w["generation"],
         **mean_result(per_maze).summary(0),

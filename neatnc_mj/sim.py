@@ -24,6 +24,7 @@ from neatnc_mj import cells as cells_mod
 from neatnc_mj import kernels
 from neatnc_mj.border import DEFAULT_CELLS, BorderModel, navigation_cells, parse_cells
 from neatnc_mj.maze import Maze, draw_phases, mover_centres
+from neatnc_mj.perturb import Perturbation, Perturber, episode_seed, parse_perturb
 from neatnc_mj.robot import (
     OMEGA_MAX,
     RADAR_RANGE,
@@ -129,6 +130,7 @@ class Simulator:
         observe: tuple[str, ...] = ("cells", "radar"),
         motion: str = "physics",
         profile: bool = False,
+        perturb: str | Perturbation | None = None,
     ) -> None:
         if n_agents < 1:
             raise ValueError(f"n_agents must be >= 1, got {n_agents}")
@@ -140,6 +142,15 @@ class Simulator:
         self.observe = tuple(observe)
         self._want_cells = "cells" in observe
         self._want_radar = "radar" in observe
+        self.perturb = parse_perturb(perturb)
+        """The perturbations (``neatnc_mj.perturb``), or None: the nominal simulation."""
+        pert = self.perturb
+        if pert is not None and pert.timestep is not None:
+            timestep = pert.timestep
+        if pert is not None and motion != "physics" and pert.groups() - {"sensor"}:
+            raise ValueError(
+                f"perturbations of the actuators and physics ({pert.spec}) need motion='physics'"
+            )
         k = CONTROL_DT / timestep
         if not (timestep > 0 and abs(k - round(k)) < 1e-9):
             raise ValueError(f"timestep must divide the 0.1 s control step, got {timestep}")
@@ -168,11 +179,18 @@ class Simulator:
         self._nstate = mujoco.mj_stateSize(m, _STATE)
         self._state0 = settled_state(m, self._scratch)
         """The state every episode starts from: the robot at rest on the floor."""
+        self._perturber = None
+        if pert is not None:
+            self._perturber = Perturber(pert, m, self._state0, n_agents, settled_state)
         self._qpos = 1  # state layout: time, qpos, qvel, ...
         self._qvel = 1 + m.nq
         self._mv = np.array(
             [[v.cx, v.cy, v.radius, v.range_x, v.range_y, v.speed] for v in maze.movers]
         ).reshape(-1, 6)
+        self._mv_speed = self._mv[:, 5].copy()
+        """The movers' nominal speeds (a perturbation scales ``_mv``'s per episode)."""
+        self._own_speed: np.ndarray | None = None
+        """(n, n_movers) each agent's mover speeds, once perturbed agents have their own."""
         self._walls = np.array([[w.x0, w.y0, w.x1, w.y1] for w in maze.walls]).reshape(-1, 4)
         self._goal = np.asarray(maze.goal, dtype=np.float64)
         self._arrive_dist = maze.goal_radius + RADIUS
@@ -224,12 +242,15 @@ class Simulator:
             "timings", {"physics_s": 0.0, "physics_agents": 0, "sensing_s": 0.0, "sensed": 0}
         )
         mv = self._mv
-        travel = np.abs(mv[:, 5]) * np.maximum(np.abs(mv[:, 3]), np.abs(mv[:, 4]))
+        pert = self.__dict__.setdefault("perturb", None)
+        self.__dict__.setdefault("_perturber", None)
+        top = pert.high("mover_speed") if pert is not None else 1.0
+        travel = np.abs(mv[:, 5] * top) * np.maximum(np.abs(mv[:, 3]), np.abs(mv[:, 4]))
         self._reach_r = mv[:, 2] + travel
         """(n_movers,) mover radii grown by the farthest a mover glides in one control step."""
         self._far = RADIUS + TOUCH_SLACK + FREE_TRAVEL
         self._span = self.substeps * self.model.opt.timestep
-        self._one_path = self.n_agents == 1 and self.motion == "physics"
+        self._one_path = self.n_agents == 1 and self.motion == "physics" and pert is None
         self._synced = False
         """Whether the one-robot path's MjData holds the robot's state (its next step need not
         set it); anything else that writes the state clears it."""
@@ -294,7 +315,7 @@ class Simulator:
         """Move every mover's phase on by one control step (its ``speed``)."""
         self._phase = self._phase + self._mv[:, 5]
         if self._own is not None:
-            self._own += self._mv[:, 5]
+            self._own += self._mv[:, 5] if self._own_speed is None else self._own_speed
 
     @property
     def goal(self) -> np.ndarray:
@@ -355,9 +376,16 @@ class Simulator:
 
     # ------------------------------------------------------------ episode
 
-    def reset(self, seed: int | None = None, phases: np.ndarray | None = None) -> State:
+    def reset(
+        self,
+        seed: int | None = None,
+        phases: np.ndarray | None = None,
+        perturb_seed: int | None = None,
+    ) -> State:
         """Put every robot on the start pose, set the movers' phases (drawn from the generator,
-        reseeded by ``seed``, unless ``phases`` are given), and sense."""
+        reseeded by ``seed``, unless ``phases`` are given), and sense. A perturbed simulator
+        draws the episode's perturbations from ``perturb_seed`` (default: a seed drawn from the
+        generator after the phases), the same for every agent."""
         if seed is not None:
             self.rng = np.random.default_rng(seed)
         nm = len(self.maze.movers)
@@ -368,8 +396,15 @@ class Simulator:
             if self._phase.shape != (nm,):
                 raise ValueError(f"phases must hold {nm} values (one per mover), got {phases!r}")
         self._own = None
+        self._own_speed = None
         self._kin_v[:] = 0.0
-        self._state[:] = self._state0
+        if self._perturber is None:
+            self._state[:] = self._state0
+        else:
+            ps = episode_seed(self.rng) if perturb_seed is None else int(perturb_seed)
+            every = np.arange(self.n_agents)
+            self._state[:] = self._perturber.start(every, [ps], shared=True)[0]
+            self._mv[:, 5] = self._mv_speed * self._perturber.mover_speed(0)
         self._synced = False
         self.t = 0
         self._path[:] = 0.0
@@ -401,18 +436,24 @@ class Simulator:
                 self._mocap_buf[:, :, :2] = self.mover_positions(ph)
                 ctrl[:, :, 2:] = self._mocap_buf.reshape(k, -1)
             elif nm:
-                ph = self._own[running, None, :] + self._frac[None, :, None] * self._mv[:, 5]
+                sp = self._mv[:, 5] if self._own_speed is None else self._own_speed[running, None]
+                ph = self._own[running, None, :] + self._frac[None, :, None] * sp
                 buf = self._mocap_own[:r]
                 buf[..., :2] = self.mover_positions(ph)
                 ctrl[:, :, 2:] = buf.reshape(r, k, -1)
+            pt = self._perturber
+            if pt is not None:
+                a = pt.delayed(a, running)
             kernels.wheel_controls(
                 a, running, OMEGA_MAX, V_MAX, WHEEL_BASE / 2.0, ROLLING_RADIUS, ctrl
             )
+            if pt is not None:
+                pt.noisy_wheels(ctrl, running, V_MAX / ROLLING_RADIUS)
             states, sens = self._out_state[:r], self._out_sens[:r]
             start = self._state[running]
             t0 = time.perf_counter() if self.profile else 0.0
             self._rollout.rollout(
-                [self.model] * r,
+                [self.model] * r if pt is None else pt.models_for(running),
                 self._threads,
                 start,
                 ctrl,
@@ -564,9 +605,13 @@ class Simulator:
         )
         return self.state()
 
-    def reset_agents(self, idx: np.ndarray, phases: np.ndarray) -> State:
+    def reset_agents(
+        self, idx: np.ndarray, phases: np.ndarray, perturb_seeds: np.ndarray | None = None
+    ) -> State:
         """Start a new episode for agents ``idx`` only, each with its own mover ``phases``
-        (len(idx), n_movers); the others go on. From then on every agent has its own movers."""
+        (len(idx), n_movers); the others go on. From then on every agent has its own movers.
+        A perturbed simulator draws each agent's perturbations from its ``perturb_seeds``
+        entry (default: seeds drawn from the generator)."""
         idx = np.asarray(idx, dtype=np.intp).reshape(-1)
         nm = len(self.maze.movers)
         ph = np.array(phases, dtype=np.float64).reshape(len(idx), nm)
@@ -575,7 +620,19 @@ class Simulator:
             self._mocap_own = np.full((self.n_agents, self.substeps, nm, 3), MOVER_HEIGHT / 2)
         self._own[idx] = ph
         self._kin_v[idx] = 0.0
-        self._state[idx] = self._state0
+        pt = self._perturber
+        if pt is None:
+            self._state[idx] = self._state0
+        else:
+            if perturb_seeds is None:
+                seeds = [episode_seed(self.rng) for _ in idx]
+            else:
+                seeds = [int(x) for x in np.asarray(perturb_seeds).reshape(len(idx))]
+            self._state[idx] = pt.start(idx, seeds, shared=False)
+            if self._own_speed is None:
+                self._own_speed = np.tile(self._mv[:, 5], (self.n_agents, 1))
+            for i in idx:
+                self._own_speed[i] = self._mv_speed * pt.mover_speed(i)
         self._synced = False
         self._path[idx] = 0.0
         self._collided[idx] = False
@@ -598,7 +655,24 @@ class Simulator:
         return self.state()
 
     def _sense(self, idx: np.ndarray, known_hit: np.ndarray) -> None:
-        """Pose, speed, final-state contact check, radar and cells for agents ``idx``."""
+        """Pose, speed, final-state contact check, radar and cells for agents ``idx``; then the
+        sensor perturbations, if any."""
+        self._sense_exact(idx, known_hit)
+        pt = self._perturber
+        if pt is not None:
+            cells = self._cells[idx] if self._want_cells else None
+            radar = self._radar[idx] if self._want_radar else None
+            pt.observe(
+                idx, cells, radar, self._pose[idx], self._speed[idx], self._goal,
+                self.sensor_radius, V_MAX,
+            )  # fmt: skip
+            if cells is not None:
+                self._cells[idx] = cells
+            if radar is not None:
+                self._radar[idx] = radar
+
+    def _sense_exact(self, idx: np.ndarray, known_hit: np.ndarray) -> None:
+        """What the sensors measure, unperturbed."""
         fan = getattr(self.border, "fan", None) if self._want_cells else None
         if len(idx) == 1 and self._own is None and fan is None:
             self._sense_one(int(idx[0]), bool(known_hit[0]))
