@@ -41,9 +41,13 @@ def drive(
     radar_range: float = RADAR_RANGE,
     motion: str = "physics",
     fitness: str = "paper",
+    perturb: str | None = None,
 ) -> EpisodeResult:
-    """One episode of the classical controller ``algo`` in ``maze``, movers drawn from ``seed``
-    (its trace kept with ``record``)."""
+    """One episode of the classical controller ``algo`` in ``maze``, movers (and
+    perturbations) drawn from ``seed`` as ``MazeEnv.reset(seed=seed)`` draws them (its trace
+    kept with ``record``)."""
+    from neatnc_mj.perturb import reset_seed
+
     a = algorithms.get(algo, ("classical",), "classical controller")
     return evaluate(
         maze,
@@ -55,6 +59,8 @@ def drive(
         radar_range=radar_range,
         motion=motion,
         fitness=fitness,
+        perturb=perturb,
+        perturb_seed=reset_seed(len(maze.movers), seed) if perturb else None,
     )
 
 

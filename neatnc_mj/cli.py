@@ -86,6 +86,7 @@ def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
         cli_maze,
         cli_ppo,
         cli_render,
+        cli_robustness,
         cli_view,
     )
 
@@ -97,6 +98,7 @@ def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
         cli_experiment.register,
         cli_maze.register,
         cli_evaluate.register,
+        cli_robustness.register,
     ]
 
 

@@ -36,6 +36,7 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
             args.seed,
             on_episode=bar.update if bar is not None else None,
             keep_paths=args.png is not None,
+            perturb=args.perturb,
         )
     finally:
         if bar is not None:
@@ -83,6 +84,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "successful episodes. Mazes the run trained in are refused.",
     )
     from neatnc_mj.algorithms import names
+    from neatnc_mj.cli_args import add_perturb_arg
 
     s.add_argument("run", nargs="?", help="finished run folder (evolution, PPO or classical)")
     s.add_argument(
@@ -103,6 +105,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--phases", type=int, default=3, help="mover phase draws per maze (3)")
     s.add_argument("--seed", type=int, default=0, help="first episode seed (0)")
     s.add_argument("--out", required=True, help="the record (.json)")
+    add_perturb_arg(s, "to evaluate under, drawn per episode from its seed")
     s.add_argument("--png", help="also a grid of small maps of the paths (.png)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_evaluate)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from neatnc_mj.cli_args import (
     add_fitness_arg,
+    add_perturb_arg,
     add_sensing_args,
     add_tensorboard_arg,
     add_trust_arg,
@@ -33,6 +34,7 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
             radar_range=args.radar_range,
             train_mazes=args.train_mazes,
             fitness=args.fitness,
+            perturb=args.perturb,
         )
         name = "multi" if args.train_mazes else Path(str(args.maze)).stem
         out = Path(args.out or f"runs/ppo-{name}-s{args.seed}")
@@ -113,6 +115,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "paper's; 8 or 16 train several times faster, same rollout and batch sizes)",
     )
     add_sensing_args(s, motion=False)
+    add_perturb_arg(s, "to train under (domain randomisation), drawn at every env reset")
     add_tensorboard_arg(s, "SB3's rollout and train scalars")
     s.add_argument("--resume", metavar="RUN", help="continue the PPO run in folder RUN")
     add_trust_arg(s)

@@ -81,8 +81,15 @@ def evaluate_run(
     seed: int = 0,
     on_episode: Callable[[], None] | None = None,
     keep_paths: bool = False,
+    perturb: str | None = None,
 ) -> dict[str, Any]:
-    """The evaluation record of a loaded run (``runfolder.RunInfo``) in ``mazes``."""
+    """The evaluation record of a loaded run (``runfolder.RunInfo``) in ``mazes``; with
+    ``perturb``, episode ``seed + p`` draws its perturbations as ``MazeEnv.reset(seed=seed + p)``
+    does (the same for every algorithm), whatever the run trained under."""
+    from neatnc_mj.perturb import parse_perturb, reset_seed
+
+    pert = parse_perturb(perturb)
+    perturb = pert.spec if pert is not None else None
     from neatnc_mj.episode import Trace
     from neatnc_mj.evolve import evaluate_nets
 
@@ -95,6 +102,8 @@ def evaluate_run(
     sensing = {"cells": spec["cells"], "radar_range": float(spec["radar_range"])}
     if spec.get("fitness", "paper") != "paper":
         sensing["fitness"] = spec["fitness"]
+    if perturb is not None:
+        sensing["perturb"] = perturb
     options = {**sensing, "motion": spec.get("motion", "physics")}
     model = None
     if family == "ppo":
@@ -121,7 +130,10 @@ def evaluate_run(
             else:
                 net = copy.deepcopy(info.winner["net"])
                 rec = (0,) if keep_paths else ()
-                res = evaluate_nets(maze, algo, [net], episode_phases(maze, s), rec, options)
+                opts = options
+                if perturb is not None:
+                    opts = {**options, "perturb_seed": reset_seed(len(maze.movers), s)}
+                res = evaluate_nets(maze, algo, [net], episode_phases(maze, s), rec, opts)
                 ep = res.summary(0)
                 poses = res.traces[0].poses if keep_paths else []
             row = {k: ep[k] for k in ("fitness", "success", "path_length", "collided", "steps")}
@@ -140,6 +152,7 @@ def evaluate_run(
         "mazes": len(mazes),
         "phases": phases,
         "seed": seed,
+        **({"perturb": perturb} if perturb is not None else {}),
         "overall": overall,
         "per_maze": per_maze,
     }

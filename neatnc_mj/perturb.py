@@ -274,7 +274,10 @@ class Perturber:
         self.models = [model] * n
         self.gens: list[np.random.Generator] = [np.random.default_rng(0)] * n
         self.shared = True
-        self._queues: list[list[tuple[float, float]]] = [[] for _ in range(n)]
+        depth = int(pert.high("delay")) + 1
+        self._history = np.tile(np.array(STOP), (n, depth, 1))
+        """(n, max delay + 1, 2) each agent's last commands, newest first."""
+        self._delay = np.zeros(n, dtype=np.intp)
         self._cache: dict[tuple, tuple] = {}
         self._wheel_top = None
 
@@ -291,7 +294,8 @@ class Perturber:
                 values = self.pert.draw(rng)
                 model, state0 = self._physics(values)
             self.values[i], self.models[i], self.gens[i] = values, model, rng
-            self._queues[i] = [STOP] * int(values["delay"])
+            self._history[i] = STOP
+            self._delay[i] = int(values["delay"])
             out.append(state0)
         return np.array(out)
 
@@ -339,11 +343,11 @@ class Perturber:
         """The actions applied this step: each running agent's command of ``delay`` steps ago."""
         if "delay" not in self.names:
             return a
+        h = self._history
+        h[running, 1:] = h[running, :-1]
+        h[running, 0] = a[running]
         out = a.copy()
-        for i in running:
-            q = self._queues[i]
-            q.append((float(a[i, 0]), float(a[i, 1])))
-            out[i] = q.pop(0)
+        out[running] = h[running, self._delay[running]]
         return out
 
     def noisy_wheels(self, ctrl: np.ndarray, running: np.ndarray, top: float) -> None:

@@ -36,6 +36,7 @@ from neatnc_mj.io import (
 )
 from neatnc_mj.maze import Maze, maze_from_dict
 from neatnc_mj.mazegen import resolve_maze
+from neatnc_mj.perturb import parse_perturb
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.runjson import read_run_json, write_run_json
 
@@ -83,11 +84,15 @@ class PPOSpec:
     """A maze set to train in instead of ``maze``: a new maze from it at every episode."""
     fitness: str = "paper"
     """The reward's displacement term: ``paper`` or ``geodesic`` (``fitness.FITNESSES``)."""
+    perturb: str | None = None
+    """Perturbations trained under (``neatnc_mj.perturb``), drawn at every env reset."""
 
     @property
     def sensing(self) -> dict[str, Any]:
-        """The env's options of this run: sensing, and the fitness where it is not the paper's."""
+        """The env's options of this run: sensing, the fitness where it is not the paper's, the
+        perturbations where there are some."""
         opts = {"cells": self.cells, "radar_range": self.radar_range}
+        opts |= {"perturb": self.perturb} if self.perturb else {}
         return opts | ({"fitness": self.fitness} if self.fitness != "paper" else {})
 
 
@@ -262,8 +267,10 @@ def train_ppo(
             raise PPOError(f"--fitness must be one of {', '.join(FITNESSES)}, got {spec.fitness!r}")
         try:
             spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
+            pert = parse_perturb(spec.perturb)
         except ValueError as e:
             raise PPOError(str(e)) from None
+        spec = replace(spec, perturb=pert.spec if pert is not None else None)
         train = None
         if spec.train_mazes:
             from neatnc_mj.mazegen import maze_set
@@ -278,7 +285,10 @@ def train_ppo(
         write_json(out / "maze.json", maze.to_dict())
         if train is not None:
             write_json(out / "mazes.json", [m.to_dict() for m in train])
-        write_run_json(out, "ppo", asdict(spec), versions())
+        stored = asdict(spec)
+        if not spec.perturb:  # a nominal run's run.json as before the option existed
+            del stored["perturb"]
+        write_run_json(out, "ppo", stored, versions())
 
     import torch
 

@@ -40,12 +40,18 @@ def _sensing(spec: dict[str, Any]) -> dict[str, Any]:
     """The sensing options a run was made with (``cells``, ``radar_range``), and its
     ``fitness`` where it is not the paper's."""
     out = {"cells": spec["cells"], "radar_range": float(spec["radar_range"])}
+    out |= {"perturb": spec["perturb"]} if spec.get("perturb") else {}
     return out | ({"fitness": spec["fitness"]} if spec.get("fitness", "paper") != "paper" else {})
 
 
 def _options(spec: dict[str, Any]) -> dict[str, Any]:
     """The simulator options an evolution run was made with (its sensing and ``motion``)."""
     return {**_sensing(spec), "motion": spec.get("motion", "physics")}
+
+
+def _with_seed(opts: dict[str, Any], seed: int | None) -> dict[str, Any]:
+    """Episode options with the seed of the episode's perturbations (where it has some)."""
+    return opts | ({"perturb_seed": seed} if seed is not None and opts.get("perturb") else {})
 
 
 def _mismatch(message: str, strict: bool, run: Path | None = None) -> None:
@@ -97,7 +103,7 @@ def winner_trace(info: RunInfo, strict: bool = True) -> Trace:
         return trace
     from neatnc_mj.evolve import evaluate_nets
 
-    opts = _options(info.spec)
+    opts = _with_seed(_options(info.spec), w.get("perturb_seeds", [None])[0])
     res = evaluate_nets(info.maze, algo, [w["net"]], w["phases"], record=[0], options=opts)
     _checked(info, float(res.fitness[0]), float(w["fitness"]), "the re-simulated winner", strict)
     return res.traces[0]
@@ -153,7 +159,7 @@ def population_traces(info: RunInfo, trust: bool = False) -> list[Trace]:
         genomes,
         phases,
         record=range(n),
-        options=_options(info.spec),
+        options=_with_seed(_options(info.spec), (last.get("perturb_seeds") or [None])[0]),
     )
     for i, g in enumerate(genomes):
         stored = getattr(g, "fitness", None)
@@ -174,8 +180,9 @@ def multi_traces(info: RunInfo, strict: bool = True) -> list[Trace]:
 
     w, traces, fits = info.winner, [], []
     base = copy.deepcopy(w["net"])  # each episode starts from the network's fresh state
-    for maze, ph in zip(w["mazes"], w["phases"], strict=True):
-        opts = _options(info.spec)
+    seeds = w.get("perturb_seeds") or [None] * len(w["mazes"])
+    for maze, ph, ps in zip(w["mazes"], w["phases"], seeds, strict=True):
+        opts = _with_seed(_options(info.spec), ps)
         res = evaluate_nets(maze, info.spec["algo"], [copy.deepcopy(base)], ph, [0], opts)
         traces.append(res.traces[0])
         fits.append(float(res.fitness[0]))

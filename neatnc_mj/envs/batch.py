@@ -20,6 +20,7 @@ from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.envs.maze_env import cells_space
 from neatnc_mj.maze import Maze, draw_phases
 from neatnc_mj.mazegen import resolve_maze
+from neatnc_mj.perturb import episode_seed
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Simulator, State
 
@@ -59,6 +60,7 @@ class RobotBatch:
         cells: str = DEFAULT_CELLS,
         radar_range: float = RADAR_RANGE,
         fitness: str = "paper",
+        perturb: str | None = None,
     ) -> None:
         if observation not in ("radar", "cells"):
             raise ValueError(f"observation must be 'radar' or 'cells', got {observation!r}")
@@ -71,7 +73,12 @@ class RobotBatch:
         self.observation = observation
         self.max_episode_steps = max_episode_steps
         self.sim = Simulator(
-            self.maze, n, observe=(observation,), cells=cells, radar_range=radar_range
+            self.maze,
+            n,
+            observe=(observation,),
+            cells=cells,
+            radar_range=radar_range,
+            perturb=perturb,
         )
         self.rngs = [np.random.default_rng() for _ in range(n)]
         self.t = np.zeros(n, dtype=np.int64)
@@ -94,8 +101,13 @@ class RobotBatch:
     def reset(self, idx: Sequence[int] | np.ndarray) -> State:
         """New episodes for robots ``idx`` (phases drawn from their generators)."""
         idx = np.asarray(idx, dtype=np.intp)
-        phases = np.array([draw_phases(self.rngs[i], self._n_movers) for i in idx])
-        self.state = self.sim.reset_agents(idx, phases.reshape(len(idx), self._n_movers))
+        phases, seeds = [], []
+        for i in idx:  # as MazeEnv.reset draws them: the phases, then the perturbations' seed
+            phases.append(draw_phases(self.rngs[i], self._n_movers))
+            if self.sim.perturb is not None:
+                seeds.append(episode_seed(self.rngs[i]))
+        ph = np.array(phases).reshape(len(idx), self._n_movers)
+        self.state = self.sim.reset_agents(idx, ph, seeds if seeds else None)
         self.t[idx] = 0
         self.returns[idx] = 0.0
         return self.state

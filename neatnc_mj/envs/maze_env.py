@@ -14,6 +14,7 @@ from neatnc_mj import fitness as fit
 from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.maze import Maze, draw_phases
 from neatnc_mj.mazegen import resolve_maze
+from neatnc_mj.perturb import episode_seed
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Simulator, State
 
@@ -67,6 +68,7 @@ class MazeEnv(gym.Env):
         cells: str = DEFAULT_CELLS,
         radar_range: float = RADAR_RANGE,
         fitness: str = "paper",
+        perturb: str | None = None,
     ) -> None:
         if observation not in ("radar", "cells"):
             raise ValueError(f"observation must be 'radar' or 'cells', got {observation!r}")
@@ -81,7 +83,12 @@ class MazeEnv(gym.Env):
         sense = (observation,) if sense is None else tuple(sense)
         if observation not in sense:
             raise ValueError(f"sense {sense!r} must include the observation {observation!r}")
-        self._sim_opts = {"observe": sense, "cells": cells, "radar_range": radar_range}
+        self._sim_opts = {
+            "observe": sense,
+            "cells": cells,
+            "radar_range": radar_range,
+            "perturb": perturb,
+        }
         self.sim = Simulator(self.maze, 1, **self._sim_opts)
         self.observation_space = (
             spaces.Box(0.0, 1.0, (8,), dtype=np.float32)
@@ -138,7 +145,8 @@ class MazeEnv(gym.Env):
     def _start(self) -> tuple[np.ndarray, dict[str, Any]]:
         """Draw the movers' phases, put the robot on the start, and observe."""
         self._phases = draw_phases(self.np_random, len(self.maze.movers))
-        self._state = self.sim.reset(phases=self._phases)
+        ps = episode_seed(self.np_random) if self.sim.perturb is not None else None
+        self._state = self.sim.reset(phases=self._phases, perturb_seed=ps)
         self._t = 0
         self._return = 0.0
         return self._obs(), self._info()

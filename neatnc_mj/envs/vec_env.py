@@ -41,11 +41,12 @@ class MazeVecEnv(VecEnv):
         width: int = 320,
         height: int = 240,
         camera: str = "top",
+        perturb: str | None = None,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.batch = RobotBatch(
-            maze, n_envs, observation, max_episode_steps, cells, radar_range, fitness
+            maze, n_envs, observation, max_episode_steps, cells, radar_range, fitness, perturb
         )
         self.maze, self.observation = self.batch.maze, observation
         self.max_episode_steps = max_episode_steps

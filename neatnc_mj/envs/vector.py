@@ -53,6 +53,7 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         radar_range: float = RADAR_RANGE,
         fitness: str = "paper",
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        perturb: str | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
@@ -69,7 +70,7 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         self.autoreset_mode = mode
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.batch = RobotBatch(
-            maze, num_envs, observation, max_episode_steps, cells, radar_range, fitness
+            maze, num_envs, observation, max_episode_steps, cells, radar_range, fitness, perturb
         )
         self.maze = self.batch.maze
         self.num_envs = num_envs
