@@ -26,7 +26,8 @@ name               nominal     what it does
 ``friction``       1           scale of the floor's and wheels' sliding friction
 ``mass``           1           scale of the chassis' mass and inertia
 ``wheel_radius``   1           the wheels' true radius as a fraction of the nominal
-                               one (the controller's commands assume the nominal one)
+                               one, axles moved with it (the chassis sits as before;
+                               the controller's commands assume the nominal radius)
 ``mover_speed``    1           scale of every mover's speed
 ``timestep``       0.01        another physics timestep (s; one value, dividing 0.1)
 =================  ==========  ======================================================
@@ -267,7 +268,10 @@ class Perturber:
         ids["wheels"] = [
             mujoco.mj_name2id(model, g.mjOBJ_GEOM, f"robot/{s}_wheel") for s in ("left", "right")
         ]
-        if min(ids["floor"], ids["base"], *ids["wheels"]) < 0:
+        ids["wheel_bodies"] = [
+            mujoco.mj_name2id(model, g.mjOBJ_BODY, f"robot/{s}_wheel") for s in ("left", "right")
+        ]
+        if min(ids["floor"], ids["base"], *ids["wheels"], *ids["wheel_bodies"]) < 0:
             raise RuntimeError("the world lacks the floor, the robot's base or its wheels")
         self._ids = ids
         self.values: list[dict[str, float]] = [pert.draw(np.random.default_rng(0))] * n
@@ -317,10 +321,11 @@ class Perturber:
             m.geom_friction[gid, 0] *= v["friction"]
         m.actuator_forcerange[:] *= v["motor"]
         s = v["wheel_radius"]
-        for gid in ids["wheels"]:
+        for gid, bid in zip(ids["wheels"], ids["wheel_bodies"], strict=True):
             m.geom_size[gid, 0] *= s
             m.geom_rbound[gid] *= s
             m.geom_aabb[gid, 3:] *= s
+            m.body_pos[bid, 2] *= s  # the axle at the new radius: the chassis sits as before
         if v["mass"] != 1.0:
             m.body_mass[ids["base"]] *= v["mass"]
             m.body_inertia[ids["base"]] *= v["mass"]
