@@ -73,9 +73,11 @@ def run_classical(
     cells: str = DEFAULT_CELLS,
     motion: str = "physics",
     fitness: str = "paper",
+    perturb: str | None = None,
 ) -> dict[str, Any]:
     """Drive ``algo`` once in ``maze_name`` and write its run folder ``out``; its result."""
     from neatnc_mj.evolve import versions
+    from neatnc_mj.perturb import parse_perturb
 
     algorithms.get(algo, ("classical",), "classical controller")
     try:
@@ -86,6 +88,8 @@ def run_classical(
         raise BaselineError(f"unknown motion {motion!r}: choose one of {', '.join(MOTIONS)}")
     if fitness not in FITNESSES:
         raise BaselineError(f"unknown fitness {fitness!r}: choose one of {', '.join(FITNESSES)}")
+    pert = parse_perturb(perturb)  # a PerturbError names a bad part
+    perturb = pert.spec if pert is not None else None
     maze = resolve_maze(maze_name)
     spec = {
         "maze": maze_name,
@@ -95,9 +99,10 @@ def run_classical(
         "radar_range": RADAR_RANGE,
         "motion": motion,
         **({"fitness": fitness} if fitness != "paper" else {}),
+        **({"perturb": perturb} if perturb else {}),
     }
     t0 = time.perf_counter()
-    res = drive(algo, maze, seed, cells=cells, motion=motion, fitness=fitness)
+    res = drive(algo, maze, seed, cells=cells, motion=motion, fitness=fitness, perturb=perturb)
     ep = res.summary(0)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

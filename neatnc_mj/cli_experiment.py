@@ -9,6 +9,7 @@ from pathlib import Path
 
 from neatnc_mj.cli_args import (
     UserError,
+    add_perturb_arg,
     add_sensing_args,
     add_tensorboard_arg,
     add_trust_arg,
@@ -79,6 +80,7 @@ def cmd_experiment(args: argparse.Namespace) -> None:
         args.cells,
         args.radar_range,
         args.motion,
+        args.perturb,
     )
     # `kill` (SIGTERM) stops a sweep like Ctrl-C: rows so far stay, its time is logged.
     previous = signal.signal(signal.SIGTERM, _interrupt)
@@ -173,6 +175,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--envs", type=int, default=1, help="PPO robots per rollout (1, the paper's; see train-ppo)"
     )
     add_sensing_args(s)
+    add_perturb_arg(s, "every run trains under (domain randomisation)")
     add_tensorboard_arg(s, "every run in its own subfolder DIR/KEY")
     add_trust_arg(s)
     s.add_argument("--jobs", type=int, help="runs at once (default: every core)")

@@ -73,13 +73,16 @@ class Budget:
     """The radar's range (m), the input of NEAT and PPO."""
     motion: str = "physics"
     """How NEAT robots move (``physics`` or the paper's ``kinematic``, a study factor)."""
+    perturb: str | None = None
+    """Perturbations every run trains under (``neatnc_mj.perturb``; domain randomisation)."""
 
     def of(self, algo: str) -> dict[str, Any]:
         """The part of the budget that ``algo`` uses (its sensing model included)."""
         a = algorithms.get(algo)
+        extra = {"perturb": self.perturb} if self.perturb else {}  # older folders match
         if a.family == "ppo":
-            return {"steps": self.steps, "envs": self.envs, "radar_range": self.radar_range}
-        out: dict[str, Any] = {}
+            return {"steps": self.steps, "envs": self.envs, "radar_range": self.radar_range} | extra
+        out: dict[str, Any] = dict(extra)
         if a.family == "neat":
             out |= {"generations": self.generations, "pop": self.pop}
         if a.observation == "radar":
@@ -174,7 +177,9 @@ def run_job(job: Job, root: str) -> dict[str, Any]:
 
         shutil.rmtree(folder, ignore_errors=True)
         b = job.budget
-        result = run_classical(job.algo, job.maze, job.seed, folder, cells=b.cells, motion=b.motion)
+        result = run_classical(
+            job.algo, job.maze, job.seed, folder, cells=b.cells, motion=b.motion, perturb=b.perturb
+        )
     elif family == "ppo":
         from neatnc_mj.ppo import PPOSpec, train_ppo
 
@@ -185,7 +190,10 @@ def run_job(job: Job, root: str) -> dict[str, Any]:
         else:
             shutil.rmtree(folder, ignore_errors=True)  # a start killed before run.json
             b = job.budget
-            spec = PPOSpec(job.maze, b.steps, job.seed, envs=b.envs, radar_range=b.radar_range)
+            spec = PPOSpec(
+                job.maze, b.steps, job.seed, envs=b.envs, radar_range=b.radar_range,
+                perturb=b.perturb,
+            )  # fmt: skip
             result = train_ppo(spec, folder, tensorboard=tb)
     else:
         from neatnc_mj.evolve import RunSpec, evolve
@@ -200,8 +208,9 @@ def run_job(job: Job, root: str) -> dict[str, Any]:
             shutil.rmtree(folder, ignore_errors=True)  # a start killed before its checkpoint
             b = job.budget
             spec = RunSpec(
-                job.maze, job.algo, b.generations, b.pop, job.seed, b.cells, b.radar_range, b.motion
-            )
+                job.maze, job.algo, b.generations, b.pop, job.seed, b.cells, b.radar_range,
+                b.motion, perturb=b.perturb,
+            )  # fmt: skip
             result = evolve(spec, folder, workers=1, tensorboard=tb)
     return make_row(job, result)
 

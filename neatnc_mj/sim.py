@@ -250,7 +250,7 @@ class Simulator:
         """(n_movers,) mover radii grown by the farthest a mover glides in one control step."""
         self._far = RADIUS + TOUCH_SLACK + FREE_TRAVEL
         self._span = self.substeps * self.model.opt.timestep
-        self._one_path = self.n_agents == 1 and self.motion == "physics" and pert is None
+        self._one_path = self.n_agents == 1 and self.motion == "physics"
         self._synced = False
         """Whether the one-robot path's MjData holds the robot's state (its next step need not
         set it); anything else that writes the state clears it."""
@@ -500,6 +500,10 @@ class Simulator:
             self.t += 1
             return self.state()
         m, d, v = self.model, self._threads[0], self._views
+        pt = self._perturber
+        if pt is not None:
+            a0, a1 = pt.delayed(a, self._idx1)[0].tolist()
+            m = pt.models[0]
         # robot.commands, then robot.wheel_speeds, as ``kernels.wheel_controls`` computes them
         omega = OMEGA_MAX * min(max(a0, -1.0), 1.0)
         speed = V_MAX * min(max((a1 + 1.0) * 0.5, 0.0), 1.0)
@@ -510,6 +514,9 @@ class Simulator:
             mujoco.mj_setState(m, d, start, _STATE)
         v["qacc_warmstart"].fill(0.0)  # as ``rollout`` starts every call (no initial warmstart)
         v["ctrl"][:] = (speed - half) / ROLLING_RADIUS, (speed + half) / ROLLING_RADIUS
+        if pt is not None:
+            ctrl = v["ctrl"][None, None, :]  # as the general path's (agents, substeps, 2)
+            pt.noisy_wheels(ctrl, self._idx1, V_MAX / ROLLING_RADIUS)
         touched = -1
         prev = self._pose[:1, :2].copy()
         t0 = time.perf_counter() if self.profile else 0.0
@@ -553,6 +560,8 @@ class Simulator:
         self._collided[0] = touched >= 0
         t0 = time.perf_counter() if self.profile else 0.0
         self._sense_one(0, touched >= 0, prev)
+        if pt is not None:
+            self._perturb_senses(self._idx1)
         if self.profile:
             self._timed("sensing", t0, 1)
         return self.state()
@@ -658,18 +667,22 @@ class Simulator:
         """Pose, speed, final-state contact check, radar and cells for agents ``idx``; then the
         sensor perturbations, if any."""
         self._sense_exact(idx, known_hit)
+        if self._perturber is not None:
+            self._perturb_senses(idx)
+
+    def _perturb_senses(self, idx: np.ndarray) -> None:
+        """The sensor perturbations on agents ``idx``'s fresh cells and radar."""
         pt = self._perturber
-        if pt is not None:
-            cells = self._cells[idx] if self._want_cells else None
-            radar = self._radar[idx] if self._want_radar else None
-            pt.observe(
-                idx, cells, radar, self._pose[idx], self._speed[idx], self._goal,
-                self.sensor_radius, V_MAX,
-            )  # fmt: skip
-            if cells is not None:
-                self._cells[idx] = cells
-            if radar is not None:
-                self._radar[idx] = radar
+        cells = self._cells[idx] if self._want_cells else None
+        radar = self._radar[idx] if self._want_radar else None
+        pt.observe(
+            idx, cells, radar, self._pose[idx], self._speed[idx], self._goal,
+            self.sensor_radius, V_MAX,
+        )  # fmt: skip
+        if cells is not None:
+            self._cells[idx] = cells
+        if radar is not None:
+            self._radar[idx] = radar
 
     def _sense_exact(self, idx: np.ndarray, known_hit: np.ndarray) -> None:
         """What the sensors measure, unperturbed."""

@@ -211,10 +211,17 @@ def _policy(info: Any) -> Any:
 
 
 def live_sim(info: Any) -> Any:
-    """The one-robot simulator the live viewer drives: the run's maze, sensing and seed."""
+    """The one-robot simulator the live viewer drives: the run's maze, sensing, perturbations
+    (those it trained under, drawn from its seed) and seed."""
     from neatnc_mj.sim import Simulator
 
-    sim = Simulator(info.maze, 1, cells=info.spec["cells"], radar_range=info.spec["radar_range"])
+    sim = Simulator(
+        info.maze,
+        1,
+        cells=info.spec["cells"],
+        radar_range=info.spec["radar_range"],
+        perturb=info.spec.get("perturb"),
+    )
     sim.reset(seed=int(info.spec["seed"]))
     return sim
 

@@ -296,13 +296,15 @@ def test_kinematic_motion_is_the_papers_toy_step_for_step() -> None:
         Simulator(arena(), 1, motion="teleport")
 
 
-def _one_robot_run(maze: str, observation: str, cells: str, one_path: bool):
+def _one_robot_run(maze: str, observation: str, cells: str, one_path: bool, perturb=None):
     """Four episodes of a one-robot env (two of the wall follower, two of random actions): per
     step the reward, pose, cells, radar, movers, speed, path and full physics state; each end."""
     from neatnc_mj.classical import WallFollower
     from neatnc_mj.envs import MazeEnv
 
-    env = MazeEnv(maze, observation=observation, sense=("cells", "radar"), cells=cells)
+    env = MazeEnv(
+        maze, observation=observation, sense=("cells", "radar"), cells=cells, perturb=perturb
+    )
     env.sim.one_robot_path = one_path
     rng = np.random.default_rng(0)
     rows, ends, clear = [], [], 0
@@ -327,25 +329,30 @@ def _one_robot_run(maze: str, observation: str, cells: str, one_path: bool):
 
 
 @pytest.mark.parametrize(
-    ("maze", "observation", "cells"),
+    ("maze", "observation", "cells", "perturb"),
     [
-        ("dynamic", "cells", "spine"),
-        ("random@3:movers=2", "radar", "spine"),
-        ("smaze", "cells", "geometry"),
-        ("random@2:movers=1", "cells", "paper"),
+        ("dynamic", "cells", "spine", None),
+        ("random@3:movers=2", "radar", "spine", None),
+        ("smaze", "cells", "geometry", None),
+        ("random@2:movers=1", "cells", "paper", None),
+        ("dynamic", "cells", "spine", "default,delay=0:2,mover_speed=1:2"),
+        ("random@3:movers=2", "radar", "spine", "default"),
     ],
 )
-def test_the_one_robot_path_is_the_general_path_bit_for_bit(maze, observation, cells) -> None:
+def test_the_one_robot_path_is_the_general_path_bit_for_bit(
+    maze, observation, cells, perturb
+) -> None:
     """A one-robot simulator (the Gymnasium env's) steps in its own loop of ``mj_step1`` and
     ``mj_step2``, or one ``mj_step`` call far from everything, with its sensing in three
     compiled calls: every number equals the n-agent path's, touches, movers and arrivals
-    included."""
-    fast, fast_ends, clear = _one_robot_run(maze, observation, cells, True)
-    general, general_ends, _ = _one_robot_run(maze, observation, cells, False)
+    included, perturbed or not."""
+    fast, fast_ends, clear = _one_robot_run(maze, observation, cells, True, perturb)
+    general, general_ends, _ = _one_robot_run(maze, observation, cells, False, perturb)
     assert fast_ends == general_ends
     assert fast.shape == general.shape
     assert (fast.view(np.uint64) == general.view(np.uint64)).all()
-    assert any(a for a, _ in fast_ends) and any(c for _, c in fast_ends)
+    assert any(c for _, c in fast_ends)
+    assert perturb is not None or any(a for a, _ in fast_ends)
     assert 0 < clear < len(fast)  # both ways of stepping ran
 
 
