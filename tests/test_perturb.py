@@ -312,7 +312,7 @@ def test_evolve_under_perturbation_replays_and_at_nominal_is_the_nominal_run(
 ) -> None:
     from neatnc_mj.evolve import RunSpec, evolve, replay
 
-    base = RunSpec("smaze", generations=2, pop=10, seed=3)
+    base = RunSpec("smaze", generations=2, pop=8, seed=3)
     nominal = evolve(base, tmp_path / "n", workers=1)
     zero = evolve(RunSpec(**{**base.__dict__, "perturb": "flip=0"}), tmp_path / "z", workers=1)
     assert zero["best_fitness"] == nominal["best_fitness"]
@@ -329,21 +329,23 @@ def test_evolve_under_perturbation_replays_and_at_nominal_is_the_nominal_run(
     assert rep["reproduces"], rep
 
 
-def test_robustness_command_writes_curves_and_resumes(tmp_path: Path) -> None:
+def test_robustness_command_writes_curves_and_resumes(tmp_path: Path, capsys) -> None:
+    from neatnc_mj.cli import main
+
+    out, png = str(tmp_path / "r.json"), str(tmp_path / "r.png")
     args = ["robustness", "--algo", "wall-follower", "--mazes", "smaze", "--perturb", "flip",
-            "--levels", "0,0.2", "--episodes", "2", "--workers", "1", "--quiet",
-            "--out", "r.json", "--png", "r.png"]  # fmt: skip
-    r = _neatnc(*args, cwd=tmp_path)
-    assert r.returncode == 0, r.stderr
-    rec = json.loads((tmp_path / "r.json").read_text())
-    assert [c["level"] for c in rec["curves"]] == [0.0, 0.2]
-    assert rec["curves"][0]["successes"] == 2  # the wall follower at nominal in the S maze
-    assert (tmp_path / "r.png").stat().st_size > 1000
-    again = _neatnc(*args, cwd=tmp_path)  # everything there: nothing re-run, the same record
-    assert again.returncode == 0 and json.loads((tmp_path / "r.json").read_text()) == rec
-    bad = _neatnc(*args[:-4], "--episodes", "3", "--out", "r.json", cwd=tmp_path)
-    assert bad.returncode == 2 and "another question" in bad.stderr
-    assert "Traceback" not in bad.stderr
+            "--levels", "0,0.3", "--episodes", "1", "--workers", "1", "--quiet"]  # fmt: skip
+    assert main([*args, "--out", out, "--png", png]) == 0
+    rec = json.loads(Path(out).read_text())
+    assert [c["level"] for c in rec["curves"]] == [0.0, 0.3]
+    assert rec["curves"][0]["successes"] == 1  # the wall follower at nominal in this maze
+    assert rec["curves"][1]["successes"] == 0  # blind to a third of its cells
+    assert Path(png).stat().st_size > 1000
+    assert main([*args, "--out", out]) == 0  # everything there: nothing re-run, the same record
+    assert json.loads(Path(out).read_text()) == rec
+    capsys.readouterr()
+    assert main([*args[:-3], "--episodes", "3", "--quiet", "--out", out]) == 2
+    assert "another question" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(
