@@ -997,7 +997,7 @@ def _perturb_seeds(out: Path, spec: RunSpec, st: dict[str, Any], n: int) -> list
     if (
         not isinstance(seeds, list)
         or len(seeds) != n
-        or not all(isinstance(x, int) and not isinstance(x, bool) for x in seeds)
+        or not all(isinstance(x, int) and not isinstance(x, bool) and 0 <= x < 2**63 for x in seeds)
     ):
         raise EvolveError(f"{out / 'stats.json'} does not say the winner's perturbation seeds")
     return seeds

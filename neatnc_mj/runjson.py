@@ -50,4 +50,11 @@ def read_run_json(out: Path) -> tuple[str | None, dict[str, Any], dict[str, Any]
     if not isinstance(stored, dict) or not isinstance(stored.get("spec"), dict):
         raise RunJsonError(f"{p} does not describe a run (no spec)")
     algo = stored.get("algo", stored["spec"].get("algo"))
+    if stored["spec"].get("perturb") is not None:  # checked here, before anything runs with it
+        from neatnc_mj.perturb import parse_perturb
+
+        try:
+            parse_perturb(stored["spec"]["perturb"])
+        except ValueError as e:
+            raise RunJsonError(f"{p}: its perturb is not a perturbation spec ({e})") from None
     return algo if isinstance(algo, str) else None, with_old_defaults(stored["spec"]), stored

@@ -404,3 +404,41 @@ def test_cli_refuses_bad_perturbations_in_one_line(tmp_path: Path, args, says: s
     assert r.returncode == 2, r.stderr
     assert says in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "x").exists() and not (tmp_path / "x.json").exists()
+
+
+@pytest.fixture(scope="module")
+def perturbed_run(tmp_path_factory) -> Path:
+    from neatnc_mj.evolve import RunSpec, evolve
+
+    out = tmp_path_factory.mktemp("pr") / "run"
+    evolve(RunSpec("smaze", generations=1, pop=6, seed=1, perturb="flip=0.05"), out, workers=1)
+    return out
+
+
+@pytest.mark.parametrize(
+    ("file", "change", "says"),
+    [
+        ("run.json", lambda d: d["spec"].update(perturb="flip=9"), "not a perturbation spec"),
+        ("run.json", lambda d: d["spec"].update(perturb=["x"]), "not a perturbation spec"),
+        ("stats.json", lambda d: d[0].update(perturb_seeds=["0"]), "perturbation seeds"),
+        ("stats.json", lambda d: d[0].update(perturb_seeds=[-1]), "perturbation seeds"),
+        ("stats.json", lambda d: d[0].pop("perturb_seeds"), "perturbation seeds"),
+    ],
+)
+def test_a_hostile_perturbation_in_a_run_folder_is_refused_in_one_line(
+    perturbed_run: Path, tmp_path: Path, capsys, file: str, change, says: str
+) -> None:
+    import shutil
+
+    from neatnc_mj.cli import main
+
+    run = tmp_path / "run"
+    shutil.copytree(perturbed_run, run)
+    data = json.loads((run / file).read_text())
+    change(data)
+    (run / file).write_text(json.dumps(data))
+    for cmd in (["replay", str(run)], ["render", str(run), "--png", str(tmp_path / "m.png")]):
+        assert main(cmd) == 2
+        err = capsys.readouterr().err
+        assert says in err and "Traceback" not in err, err
+    assert not (tmp_path / "m.png").exists()

@@ -1,5 +1,5 @@
 #!/bin/bash
-# Robustness curves of docs/robustness.md: the grid's winners (NEAT-NC and NEAT, seeds 0-4, in
+# Robustness curves of docs/robustness.md: the grid's winners (NEAT-NC and NEAT, seeds 0-2, in
 # the paper's three mazes), the wall follower, and, where they exist, the PPO runs and the
 # NEAT-NC runs evolved under randomisation (RAND=folder). Resumable: run it again to go on.
 #   bash docs/robustness/scripts/curves.sh            # every kind
@@ -12,7 +12,7 @@ mkdir -p "$OUT"
 runs=()
 for maze in smaze dynamic zigzag; do
   for algo in neat-nc neat; do
-    for seed in 0 1 2 3 4; do runs+=("$R/$algo-$maze-s$seed"); done
+    for seed in ${SEEDS:-0 1 2}; do runs+=("$R/$algo-$maze-s$seed"); done
   done
 done
 for extra in ${PPO:-} ; do runs+=("$extra"); done
@@ -30,8 +30,8 @@ declare -A LEVELS=(
   [wheel_radius]=0.8,0.9,1,1.1,1.2
   [mover_speed]=0.5,1,1.5,2
 )
-for kind in ${KINDS:-default flip radar_noise radar_dropout heading_noise wheel_noise delay friction mass motor wheel_radius mover_speed}; do
+for kind in ${KINDS:-default delay flip wheel_noise mover_speed friction mass motor heading_noise radar_noise radar_dropout wheel_radius}; do
   neatnc robustness "${runs[@]}" --algo wall-follower --mazes smaze,dynamic,zigzag \
     --perturb "$kind" --levels "${LEVELS[$kind]}" --episodes "$EPISODES" \
-    --out "$OUT/$kind.json" --png "$OUT/$kind.png" --quiet
+    --workers "${WORKERS:-2}" --out "$OUT/$kind.json" --png "$OUT/$kind.png" --quiet
 done
