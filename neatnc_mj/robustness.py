@@ -35,10 +35,17 @@ class Target:
     maze: str
     run: str | None = None
     cells: str | None = None
+    trained: str | None = None
+    """The perturbations the run trained under (its curve is apart from the nominal runs')."""
 
     @property
     def key(self) -> str:
         return self.run if self.run is not None else f"{self.algo}@{self.maze}"
+
+    @property
+    def label(self) -> str:
+        """What the curves group by: the algorithm, marked if it trained perturbed."""
+        return self.algo if self.trained is None else f"{self.algo} (randomised)"
 
 
 def targets(runs: Sequence[str], algos: Sequence[str], mazes: Sequence[str]) -> list[Target]:
@@ -51,7 +58,8 @@ def targets(runs: Sequence[str], algos: Sequence[str], mazes: Sequence[str]) -> 
         info = load_run(r)
         if info.winner.get("mazes"):
             raise RobustnessError(f"{r}: a multi-maze run; a curve is of a run in its own maze")
-        out.append(Target(info.spec["algo"], info.maze.name, str(r)))
+        trained = info.spec.get("perturb") or None
+        out.append(Target(info.spec["algo"], info.maze.name, str(r), trained=trained))
     if algos and not mazes:
         raise RobustnessError("--algo needs --mazes: the mazes the classical controllers drive in")
     for a in algos:
@@ -79,7 +87,8 @@ def _point(args: tuple[Target, str, float, int, int]) -> dict[str, Any]:
     o = rec["overall"]
     return {
         "target": t.key,
-        "algo": t.algo,
+        "algo": t.label,
+        **({"trained_under": t.trained} if t.trained else {}),
         "maze": maze.name,
         "level": level,
         "perturb": spec,

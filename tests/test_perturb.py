@@ -442,3 +442,21 @@ def test_a_hostile_perturbation_in_a_run_folder_is_refused_in_one_line(
         err = capsys.readouterr().err
         assert says in err and "Traceback" not in err, err
     assert not (tmp_path / "m.png").exists()
+
+
+def test_a_run_trained_under_perturbation_has_its_own_curve(perturbed_run: Path) -> None:
+    from neatnc_mj.robustness import curves, targets
+
+    (t,) = targets([str(perturbed_run)], [], [])
+    assert t.label == "neat-nc (randomised)" and t.trained == "flip=0.05"
+    rows = [
+        {"algo": "neat-nc", "maze": "smaze", "level": 0.0, "successes": 3, "episodes": 4},
+        {"algo": "neat-nc", "maze": "smaze", "level": 0.0, "successes": 1, "episodes": 4},
+        {"algo": t.label, "maze": "smaze", "level": 0.0, "successes": 0, "episodes": 4},
+    ]
+    got = {c["algo"]: c for c in curves(rows)}
+    assert got["neat-nc"]["successes"] == 4 and got["neat-nc"]["episodes"] == 8
+    assert got["neat-nc"]["controllers"] == 2
+    lo, hi = got["neat-nc"]["ci95"]  # Clopper-Pearson of 4/8, as scipy gives it
+    assert lo == pytest.approx(0.157, abs=1e-3) and hi == pytest.approx(0.843, abs=1e-3)
+    assert got[t.label]["successes"] == 0
