@@ -63,6 +63,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
             motion=args.motion,
             train_mazes=args.train_mazes,
             mazes_per_generation=args.mazes_per_generation,
+            episodes_per_generation=args.episodes_per_generation,
             fitness=args.fitness,
             validation_mazes=args.validation_mazes,
             curriculum_mazes=args.curriculum_mazes,
@@ -162,6 +163,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="K",
         help="with --train-mazes: every generation each genome drives the same K mazes drawn "
         "from the set, its fitness the mean of its K episodes (default 1)",
+    )
+    s.add_argument(
+        "--episodes-per-generation",
+        type=int,
+        default=1,
+        metavar="K",
+        help="in one maze: every generation each genome drives K episodes (each its own "
+        "movers and perturbations), its fitness their mean; a steadier fitness under "
+        "--perturb (default 1)",
     )
     s.add_argument(
         "--curriculum-mazes",

@@ -341,6 +341,9 @@ class RunSpec:
     perturb: str | None = None
     """Perturbations trained under (``neatnc_mj.perturb``; domain randomisation): each
     generation's episodes draw theirs from a seed of the run's own generator."""
+    episodes_per_generation: int = 1
+    """Episodes each genome drives in ``maze`` every generation (each its own movers and
+    perturbations), its fitness their mean: a less noisy fitness under randomisation."""
 
     @property
     def options(self) -> dict[str, Any]:
@@ -351,10 +354,14 @@ class RunSpec:
         return opts | ({"passed_cells": True} if self.novelty else {})
 
     def stored(self) -> dict[str, Any]:
-        """What ``run.json`` holds of the spec (a nominal run's without ``perturb``, as before
-        the option existed)."""
+        """What ``run.json`` holds of the spec (without ``perturb`` and
+        ``episodes_per_generation`` where they are the default, as before they existed)."""
         d = asdict(self)
-        return d if self.perturb else {k: v for k, v in d.items() if k != "perturb"}
+        if not self.perturb:
+            del d["perturb"]
+        if self.episodes_per_generation == 1:
+            del d["episodes_per_generation"]
+        return d
 
 
 VALIDATE_TOP = 5
@@ -514,6 +521,15 @@ def _evolve(
             maze = train[0]
         elif spec.mazes_per_generation != 1:
             raise EvolveError("--mazes-per-generation needs --train-mazes")
+        if spec.episodes_per_generation < 1:
+            raise EvolveError(
+                f"--episodes-per-generation must be at least 1, got {spec.episodes_per_generation}"
+            )
+        if spec.episodes_per_generation > 1 and spec.train_mazes:
+            raise EvolveError(
+                "--episodes-per-generation is for one maze; with --train-mazes give "
+                "--mazes-per-generation"
+            )
         else:
             maze = resolve_maze(spec.maze)
         cur = None
@@ -717,11 +733,17 @@ def _loop(
             gen = ckpt["generation"]
             items = list(pop.population.items())
             genomes = [g for _, g in items]
-            if train is None:
+            if train is None and spec.episodes_per_generation == 1:
                 phases = draw_phases(world, len(maze.movers))
                 pseeds = [episode_seed(prng)] if prng is not None else [None]
                 res = evaluator.many(genomes, [(maze, phases, pseeds[0])])[0]
                 chosen, per_maze = None, None
+            elif train is None:  # K episodes in the one maze, each its own draws
+                chosen = [maze] * spec.episodes_per_generation
+                phases = [draw_phases(world, len(maze.movers)) for _ in chosen]
+                pseeds = [episode_seed(prng) if prng is not None else None for _ in chosen]
+                per_maze = evaluator.many(genomes, list(zip(chosen, phases, pseeds, strict=True)))
+                res = mean_result(per_maze)
             else:  # the same K mazes for every genome, its fitness the mean of its episodes
                 now = cur if cur is not None and gen < spec.curriculum_generations else train
                 pick = mrng.choice(len(now), spec.mazes_per_generation, replace=False)
@@ -825,7 +847,8 @@ def _loop(
             if chosen is not None:
                 stats["mazes"] = [m.name for m in chosen]
                 stats["per_maze"] = [r.summary(best_i) for r in per_maze]
-                ckpt["maze_rng"] = mrng.bit_generator.state
+                if mrng is not None:
+                    ckpt["maze_rng"] = mrng.bit_generator.state
             if validated is not None:
                 stats["validation"] = validated
             if novel is not None:
@@ -969,8 +992,8 @@ def load_winner(run: str | Path) -> dict[str, Any]:
     gen = int(meta["generation"])
     stats = _read(out / "stats.json", "json")
     w = {"net": net, "fitness": float(meta["fitness"]), "generation": gen}
-    if spec.train_mazes:  # its K mazes of that generation, each with its phases
-        by_name = {m.name: m for m in train_set(out)}
+    if spec.train_mazes or spec.episodes_per_generation > 1:  # its K episodes' mazes, phases
+        by_name = {m.name: m for m in train_set(out)} if spec.train_mazes else {maze.name: maze}
         if spec.curriculum_mazes:  # the winner may come from a curriculum generation
             by_name |= {m.name: m for m in train_set(out, "curriculum.json")}
         st = stats[gen] if gen < len(stats) else {}

@@ -56,7 +56,7 @@ def targets(runs: Sequence[str], algos: Sequence[str], mazes: Sequence[str]) -> 
     out = []
     for r in runs:
         info = load_run(r)
-        if info.winner.get("mazes"):
+        if info.spec.get("train_mazes"):
             raise RobustnessError(f"{r}: a multi-maze run; a curve is of a run in its own maze")
         trained = info.spec.get("perturb") or None
         out.append(Target(info.spec["algo"], info.maze.name, str(r), trained=trained))

@@ -460,3 +460,19 @@ def test_a_run_trained_under_perturbation_has_its_own_curve(perturbed_run: Path)
     lo, hi = got["neat-nc"]["ci95"]  # Clopper-Pearson of 4/8, as scipy gives it
     assert lo == pytest.approx(0.157, abs=1e-3) and hi == pytest.approx(0.843, abs=1e-3)
     assert got[t.label]["successes"] == 0
+
+
+def test_several_episodes_per_generation_average_and_replay(tmp_path: Path) -> None:
+    from neatnc_mj.evolve import RunSpec, evolve, replay
+    from neatnc_mj.robustness import targets
+
+    spec = RunSpec("smaze", generations=1, pop=6, seed=2, perturb="flip=0.05",
+                   episodes_per_generation=2)  # fmt: skip
+    r = evolve(spec, tmp_path / "k2", workers=2)
+    st = json.loads((tmp_path / "k2" / "stats.json").read_text())[0]
+    assert st["mazes"] == ["smaze", "smaze"] and len(set(st["perturb_seeds"])) == 2
+    per = [m["fitness"] for m in st["per_maze"]]
+    assert st["best_fitness"] == pytest.approx(np.mean(per))
+    assert replay(tmp_path / "k2")["reproduces"]
+    assert targets([str(tmp_path / "k2")], [], [])[0].maze == "smaze"
+    assert r["best_fitness"] == st["best_fitness"]
