@@ -37,6 +37,8 @@ class Target:
     cells: str | None = None
     trained: str | None = None
     """The perturbations the run trained under (its curve is apart from the nominal runs')."""
+    episodes: int = 1
+    """Episodes per generation the run trained with (``RunSpec.episodes_per_generation``)."""
 
     @property
     def key(self) -> str:
@@ -45,7 +47,9 @@ class Target:
     @property
     def label(self) -> str:
         """What the curves group by: the algorithm, marked if it trained perturbed."""
-        return self.algo if self.trained is None else f"{self.algo} (randomised)"
+        if self.trained is None:
+            return self.algo
+        return f"{self.algo} (randomised{f', {self.episodes} ep/gen' if self.episodes > 1 else ''})"
 
 
 def targets(runs: Sequence[str], algos: Sequence[str], mazes: Sequence[str]) -> list[Target]:
@@ -59,7 +63,8 @@ def targets(runs: Sequence[str], algos: Sequence[str], mazes: Sequence[str]) -> 
         if info.spec.get("train_mazes"):
             raise RobustnessError(f"{r}: a multi-maze run; a curve is of a run in its own maze")
         trained = info.spec.get("perturb") or None
-        out.append(Target(info.spec["algo"], info.maze.name, str(r), trained=trained))
+        k = int(info.spec.get("episodes_per_generation", 1))
+        out.append(Target(info.spec["algo"], info.maze.name, str(r), trained=trained, episodes=k))
     if algos and not mazes:
         raise RobustnessError("--algo needs --mazes: the mazes the classical controllers drive in")
     for a in algos:
@@ -193,23 +198,34 @@ def robustness(
 
 def plot(rec: dict[str, Any], png: str | Path) -> Path:
     """One panel per maze: success rate against level, a line per algorithm, 95% bands."""
+    from neatnc_mj.maze import PAPER_MAZES
     from neatnc_mj.plots import new_figure, save_png
 
-    mazes = sorted({c["maze"] for c in rec["curves"]})
+    order = list(PAPER_MAZES)
+    mazes = sorted(
+        {c["maze"] for c in rec["curves"]},
+        key=lambda m: (m not in order, order.index(m) if m in order else 0, m),
+    )
+    algos = sorted({c["algo"] for c in rec["curves"]})
+    colour = {a: f"C{i % 10}" for i, a in enumerate(algos)}  # one colour per controller
     fig = new_figure(3.6 * len(mazes), 3.0)
     axes = fig.subplots(1, len(mazes), squeeze=False)[0]
     for ax, maze in zip(axes, mazes, strict=True):
-        for algo in sorted({c["algo"] for c in rec["curves"] if c["maze"] == maze}):
+        for algo in algos:
             pts = [c for c in rec["curves"] if c["maze"] == maze and c["algo"] == algo]
+            if not pts:
+                continue
             x = np.array([c["level"] for c in pts])
             y = np.array([c["success_rate"] for c in pts])
             lo, hi = np.array([c["ci95"] for c in pts]).T
-            (line,) = ax.plot(x, y, marker="o", label=f"{algo} ({pts[0]['controllers']})")
-            ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.15)
+            label = f"{algo} ({pts[0]['controllers']})"
+            ax.plot(x, y, marker="o", color=colour[algo], label=label)
+            ax.fill_between(x, lo, hi, color=colour[algo], alpha=0.15)
         ax.set_title(maze)
         ax.set_xlabel(rec["kind"])
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("success rate (95% CI)")
-    axes[-1].legend(fontsize=7, loc="lower left")
+    for ax in axes:
+        ax.legend(fontsize=7, loc="lower left")
     return save_png(fig, png)

@@ -474,5 +474,6 @@ def test_several_episodes_per_generation_average_and_replay(tmp_path: Path) -> N
     per = [m["fitness"] for m in st["per_maze"]]
     assert st["best_fitness"] == pytest.approx(np.mean(per))
     assert replay(tmp_path / "k2")["reproduces"]
-    assert targets([str(tmp_path / "k2")], [], [])[0].maze == "smaze"
+    (t,) = targets([str(tmp_path / "k2")], [], [])
+    assert t.maze == "smaze" and t.label == "neat-nc (randomised, 2 ep/gen)"
     assert r["best_fitness"] == st["best_fitness"]
