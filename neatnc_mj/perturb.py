@@ -35,9 +35,12 @@ name               nominal     what it does
 
 from __future__ import annotations
 
+import copy
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 from neatnc_mj.errors import NeatncError
@@ -252,14 +255,19 @@ class Perturber:
     generation meets the same draws, as it meets the same movers, so a genome's episode does not
     depend on which others share its simulator) or one per agent (the vector envs)."""
 
-    def __init__(self, pert: Perturbation, model, state0: np.ndarray, n: int, settle) -> None:
-        import mujoco
-
+    def __init__(
+        self,
+        pert: Perturbation,
+        model: mujoco.MjModel,
+        state0: np.ndarray,
+        n: int,
+        settle: Callable[[mujoco.MjModel, mujoco.MjData], np.ndarray],
+    ) -> None:
         self.pert = pert
         self.names = {name for name, _, _ in pert.ranges}
         self.nominal_model, self.nominal_state0 = model, state0
         self._settle = settle
-        """settle(model) -> the settled start state of ``model``'s robot."""
+        """settle(model, data) -> the settled start state of ``model``'s robot."""
         g = mujoco.mjtObj
         ids = {
             "floor": mujoco.mj_name2id(model, g.mjOBJ_GEOM, "floor"),
@@ -282,8 +290,7 @@ class Perturber:
         self._history = np.tile(np.array(STOP), (n, depth, 1))
         """(n, max delay + 1, 2) each agent's last commands, newest first."""
         self._delay = np.zeros(n, dtype=np.intp)
-        self._cache: dict[tuple, tuple] = {}
-        self._wheel_top = None
+        self._cache: dict[tuple, tuple[mujoco.MjModel, np.ndarray]] = {}
 
     # ------------------------------------------------------------ episodes
 
@@ -303,13 +310,9 @@ class Perturber:
             out.append(state0)
         return np.array(out)
 
-    def _physics(self, v: dict[str, float]):
+    def _physics(self, v: dict[str, float]) -> tuple[mujoco.MjModel, np.ndarray]:
         """The model and start state of an episode's physics values (the nominal objects when
         every value is nominal: the nominal simulation, bit for bit)."""
-        import copy
-
-        import mujoco
-
         key = tuple(v[n] for n in ("friction", "mass", "motor", "wheel_radius"))
         if key == (1.0, 1.0, 1.0, 1.0):
             return self.nominal_model, self.nominal_state0
@@ -336,7 +339,7 @@ class Perturber:
         self._cache[key] = out = (m, self._settle(m, d))
         return out
 
-    def models_for(self, running: np.ndarray) -> list:
+    def models_for(self, running: np.ndarray) -> list[mujoco.MjModel]:
         return [self.models[i] for i in running]
 
     def mover_speed(self, i: int) -> float:
@@ -363,7 +366,9 @@ class Perturber:
         noise = self._draws(running, lambda g: g.normal(size=2))
         ctrl[:, :, :2] += (self._level(running, "wheel_noise") * top * noise)[:, None, :]
 
-    def _draws(self, idx: np.ndarray, draw) -> np.ndarray:
+    def _draws(
+        self, idx: np.ndarray, draw: Callable[[np.random.Generator], np.ndarray]
+    ) -> np.ndarray:
         """(len(idx), ...) one draw per agent of ``idx`` from its generator; one for all when
         the agents share their episode."""
         if self.shared:
@@ -377,7 +382,17 @@ class Perturber:
             return np.full((len(idx), 1), self.values[idx[0]][name])
         return np.array([[self.values[i][name]] for i in idx])
 
-    def observe(self, idx, cells, radar, poses, speeds, goal, radius, v_max) -> None:
+    def observe(
+        self,
+        idx: np.ndarray,
+        cells: np.ndarray | None,
+        radar: np.ndarray | None,
+        poses: np.ndarray,
+        speeds: np.ndarray,
+        goal: np.ndarray,
+        radius: float,
+        v_max: float,
+    ) -> None:
         """Sensor noise on the agents ``idx``'s fresh cells (n, 21) and radar (n, 8) rows (in
         place): goal cells from a noisy heading, cell flips, radar noise and dropouts, drawn in
         that order, each agent's from its generator (one draw for all in a shared episode)."""
