@@ -521,6 +521,8 @@ def _evolve(
             maze = train[0]
         elif spec.mazes_per_generation != 1:
             raise EvolveError("--mazes-per-generation needs --train-mazes")
+        else:
+            maze = resolve_maze(spec.maze)
         if spec.episodes_per_generation < 1:
             raise EvolveError(
                 f"--episodes-per-generation must be at least 1, got {spec.episodes_per_generation}"
@@ -530,8 +532,6 @@ def _evolve(
                 "--episodes-per-generation is for one maze; with --train-mazes give "
                 "--mazes-per-generation"
             )
-        else:
-            maze = resolve_maze(spec.maze)
         cur = None
         if spec.curriculum_mazes or spec.curriculum_generations:
             from neatnc_mj.mazegen import maze_set
