@@ -477,3 +477,20 @@ def test_several_episodes_per_generation_average_and_replay(tmp_path: Path) -> N
     (t,) = targets([str(tmp_path / "k2")], [], [])
     assert t.maze == "smaze" and t.label == "neat-nc (randomised, 2 ep/gen)"
     assert r["best_fitness"] == st["best_fitness"]
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["--maze", "smaze", "--episodes-per-generation", "0"], "at least 1"),
+        (["--train-mazes", "random:3@40", "--episodes-per-generation", "2"], "for one maze"),
+    ],
+)
+def test_episodes_per_generation_refuses_what_it_cannot_do(
+    tmp_path: Path, capsys, args, says: str
+) -> None:
+    from neatnc_mj.cli import main
+
+    assert main(["evolve", *args, "--out", str(tmp_path / "x"), "--quiet"]) == 2
+    assert says in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
