@@ -291,6 +291,20 @@ class Perturber:
         """(n, max delay + 1, 2) each agent's last commands, newest first."""
         self._delay = np.zeros(n, dtype=np.intp)
         self._cache: dict[tuple, tuple[mujoco.MjModel, np.ndarray]] = {}
+        self._levels = {name: np.zeros((n, 1)) for name in KNOBS}
+        """(n, 1) each agent's episode value of every knob (``_level``'s table)."""
+        sizes = {"heading_noise": 1, "flip": 18, "radar_noise": 8, "radar_dropout": 8}
+        kinds = [
+            k for k in ("heading_noise", "flip", "radar_noise", "radar_dropout") if k in self.names
+        ]
+        self._obs_plan = []
+        """The sensor draws of a step, in order: (kind, Gaussian?, size, slice of the draw)."""
+        at = 0
+        for k in kinds:
+            self._obs_plan.append(
+                (k, k in ("heading_noise", "radar_noise"), sizes[k], slice(at, at + sizes[k]))
+            )
+            at += sizes[k]
 
     # ------------------------------------------------------------ episodes
 
@@ -307,6 +321,8 @@ class Perturber:
             self.values[i], self.models[i], self.gens[i] = values, model, rng
             self._history[i] = STOP
             self._delay[i] = int(values["delay"])
+            for name, table in self._levels.items():
+                table[i, 0] = values[name]
             out.append(state0)
         return np.array(out)
 
@@ -373,14 +389,12 @@ class Perturber:
         the agents share their episode."""
         if self.shared:
             x = np.asarray(draw(self.gens[idx[0]]))
-            return np.broadcast_to(x, (len(idx), *x.shape))
+            return x[None] if len(idx) == 1 else np.broadcast_to(x, (len(idx), *x.shape))
         return np.array([draw(self.gens[i]) for i in idx])
 
     def _level(self, idx: np.ndarray, name: str) -> np.ndarray:
         """(len(idx), 1) the episode's value of ``name`` for each agent of ``idx``."""
-        if self.shared:
-            return np.full((len(idx), 1), self.values[idx[0]][name])
-        return np.array([[self.values[i][name]] for i in idx])
+        return self._levels[name][idx]
 
     def observe(
         self,
@@ -398,25 +412,16 @@ class Perturber:
         that order, each agent's from its generator (one draw for all in a shared episode)."""
         from neatnc_mj import cells as cells_mod
 
-        names = self.names
-        kinds = [n for n in ("heading_noise", "flip", "radar_noise", "radar_dropout") if n in names]
-        if not kinds or not len(idx):
+        plan = self._obs_plan
+        if not plan or not len(idx):
             return
-        sizes = {"heading_noise": 1, "flip": 18, "radar_noise": 8, "radar_dropout": 8}
 
         def draw(g: np.random.Generator) -> np.ndarray:
-            parts = []
-            for n in kinds:
-                f = g.normal if n in ("heading_noise", "radar_noise") else g.random
-                parts.append(np.atleast_1d(f(size=sizes[n])))
-            return np.concatenate(parts)
+            parts = [(g.normal if gauss else g.random)(size=size) for _, gauss, size, _ in plan]
+            return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
         x = self._draws(idx, draw)
-        at = 0
-        got = {}
-        for n in kinds:
-            got[n] = x[:, at : at + sizes[n]]
-            at += sizes[n]
+        got = {k: x[:, part] for k, _, _, part in plan}
         if cells is not None:
             if "heading_noise" in got:
                 turn = (

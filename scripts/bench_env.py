@@ -64,9 +64,11 @@ def physics_rate(maze: str, steps: int, seed: int) -> float:
     return steps / (time.process_time() - t0)
 
 
-def single_rate(env_id: str, observation: str, steps: int, seed: int) -> float:
+def single_rate(
+    env_id: str, observation: str, steps: int, seed: int, perturb: str | None = None
+) -> float:
     """Random-action steps per second of one ``gym.make`` env (resets included)."""
-    env = gym.make(env_id, observation=observation)
+    env = gym.make(env_id, observation=observation, perturb=perturb)
     acts = np.random.default_rng(seed).uniform(-1, 1, (steps, 2)).astype(np.float32)
     env.reset(seed=seed)
     t0 = time.process_time()
@@ -79,9 +81,11 @@ def single_rate(env_id: str, observation: str, steps: int, seed: int) -> float:
     return rate
 
 
-def make_vec_rate(env_id: str, observation: str, steps: int, seed: int) -> float:
+def make_vec_rate(
+    env_id: str, observation: str, steps: int, seed: int, perturb: str | None = None
+) -> float:
     """Random-action env steps per second of ``gym.make_vec`` (the native vector env)."""
-    envs = gym.make_vec(env_id, num_envs=VEC_ENVS, observation=observation)
+    envs = gym.make_vec(env_id, num_envs=VEC_ENVS, observation=observation, perturb=perturb)
     acts = np.random.default_rng(seed).uniform(-1, 1, (steps // VEC_ENVS, VEC_ENVS, 2))
     envs.reset(seed=seed)
     t0 = time.process_time()
@@ -99,6 +103,11 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=3000, help="env steps to time per case")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--perturb",
+        metavar="SPEC",
+        help="also time the cells envs under these perturbations (e.g. default): their cost",
+    )
     a = p.parse_args()
     env_id = ids[a.maze]
     cases: dict[str, Callable[[], float]] = {
@@ -111,6 +120,13 @@ def main() -> None:
         )
         cases[f"MazeVecEnv({VEC_ENVS}), {obs}"] = lambda o=obs: vec_env_rate(
             a.maze, VEC_ENVS, a.steps, a.seed, o, time.process_time
+        )
+    if a.perturb:
+        cases[f"gym.make, cells, {a.perturb}"] = lambda: single_rate(
+            env_id, "cells", a.steps, a.seed, a.perturb
+        )
+        cases[f"gym.make_vec({VEC_ENVS}), cells, {a.perturb}"] = lambda: make_vec_rate(
+            env_id, "cells", a.steps, a.seed, a.perturb
         )
     for f in cases.values():  # warm up: compiled kernels, first model builds
         f()
@@ -129,6 +145,9 @@ def main() -> None:
         target = 0.67 if k.startswith("gym.make,") else 0.9
         mark = "ok" if ratio >= target else f"below {target}"
         print(f"{k:28s} {statistics.median(v):9,.0f} steps/s = {ratio:4.2f} x physics ({mark})")
+    if a.perturb:
+        print("perturbed rows: against the nominal physics, so their ratio counts the noise, the")
+        print("delay and the episode's model as well as the sensing")
 
 
 if __name__ == "__main__":
