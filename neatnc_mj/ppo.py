@@ -433,6 +433,7 @@ def train_ppo(
         "agent_steps": int(model.num_timesteps),
         "episodes": len(meta["episodes"]),
         **extra,
+        **({"perturb": spec.perturb} if spec.perturb else {}),
         "versions": versions(),
     }
     write_json(out / "result.json", result)
