@@ -494,3 +494,18 @@ def test_episodes_per_generation_refuses_what_it_cannot_do(
     assert main(["evolve", *args, "--out", str(tmp_path / "x"), "--quiet"]) == 2
     assert says in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.slow
+def test_ppo_trains_under_perturbation_and_records_it(tmp_path: Path) -> None:
+    pytest.importorskip("stable_baselines3")
+    from neatnc_mj.ppo import PPOSpec, make_env, train_ppo
+
+    spec = PPOSpec("dynamic", steps=256, seed=0, n_steps=128, batch_size=64, envs=2,
+                   perturb="delay=1,friction=0.5:1.5")  # fmt: skip
+    r = train_ppo(spec, tmp_path / "p")
+    assert r["perturb"] == "delay=1,friction=0.5:1.5"
+    stored = json.loads((tmp_path / "p" / "run.json").read_text())["spec"]
+    assert stored["perturb"] == r["perturb"]
+    env = make_env(paper_maze("dynamic"), "radar", 0, sensing=spec.sensing)
+    assert env.unwrapped.sim.perturb.spec == r["perturb"]
