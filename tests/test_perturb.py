@@ -307,6 +307,7 @@ def _neatnc(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow  # over 10 s; CI runs the slow tests too (.ci/run)
 def test_evolve_under_perturbation_replays_and_at_nominal_is_the_nominal_run(
     tmp_path: Path,
 ) -> None:
@@ -496,7 +497,7 @@ def test_episodes_per_generation_refuses_what_it_cannot_do(
     assert not (tmp_path / "x").exists()
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # over 10 s; CI runs the slow tests too (.ci/run)
 def test_ppo_trains_under_perturbation_and_records_it(tmp_path: Path) -> None:
     pytest.importorskip("stable_baselines3")
     from neatnc_mj.ppo import PPOSpec, make_env, train_ppo
