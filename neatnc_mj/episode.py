@@ -154,6 +154,14 @@ def run_episode(
     )
 
 
+def with_perturb_seed(options: dict[str, Any], seed: int | None) -> dict[str, Any]:
+    """``evaluate``'s ``options`` for one episode whose perturbations are drawn from ``seed``
+    (the options themselves for a nominal run or no seed)."""
+    if seed is None or not options.get("perturb"):
+        return options
+    return {**options, "perturb_seed": int(seed)}
+
+
 def evaluate(
     maze: Maze,
     policies: Sequence[Policy],

@@ -30,7 +30,7 @@ import numpy as np
 
 from neatnc_mj import __version__, algorithms, novelty
 from neatnc_mj.border import DEFAULT_CELLS, check_sensing
-from neatnc_mj.episode import EpisodeResult, evaluate
+from neatnc_mj.episode import EpisodeResult, evaluate, with_perturb_seed
 from neatnc_mj.errors import NeatncError
 from neatnc_mj.fitness import FITNESSES
 from neatnc_mj.io import (
@@ -289,9 +289,7 @@ class Evaluator:
 
     def _options(self, episode: tuple) -> dict[str, Any]:
         """The episode options of one (maze, phases[, perturb_seed]) episode."""
-        if len(episode) > 2 and episode[2] is not None:
-            return {**self.options, "perturb_seed": int(episode[2])}
-        return self.options
+        return with_perturb_seed(self.options, episode[2] if len(episode) > 2 else None)
 
     def close(self) -> None:
         if self._pool is not None:
@@ -505,7 +503,7 @@ def _evolve(
         except PerturbError as e:
             raise EvolveError(f"--perturb: {e}") from None
         spec = replace(spec, perturb=pert.spec if pert is not None else None)
-        if pert is not None and spec.motion != "physics" and pert.groups() - {"sensor"}:
+        if pert is not None and spec.motion != "physics" and pert.moves_robot:
             raise EvolveError("--perturb: actuator and physics perturbations need --motion physics")
         train = None
         if spec.train_mazes:
@@ -738,16 +736,13 @@ def _loop(
                 pseeds = [episode_seed(prng)] if prng is not None else [None]
                 res = evaluator.many(genomes, [(maze, phases, pseeds[0])])[0]
                 chosen, per_maze = None, None
-            elif train is None:  # K episodes in the one maze, each its own draws
-                chosen = [maze] * spec.episodes_per_generation
-                phases = [draw_phases(world, len(maze.movers)) for _ in chosen]
-                pseeds = [episode_seed(prng) if prng is not None else None for _ in chosen]
-                per_maze = evaluator.many(genomes, list(zip(chosen, phases, pseeds, strict=True)))
-                res = mean_result(per_maze)
-            else:  # the same K mazes for every genome, its fitness the mean of its episodes
-                now = cur if cur is not None and gen < spec.curriculum_generations else train
-                pick = mrng.choice(len(now), spec.mazes_per_generation, replace=False)
-                chosen = [now[int(i)] for i in pick]
+            else:  # the same K episodes for every genome, its fitness the mean of them
+                if train is None:  # K episodes in the one maze, each its own draws
+                    chosen = [maze] * spec.episodes_per_generation
+                else:  # K mazes of the set
+                    now = cur if cur is not None and gen < spec.curriculum_generations else train
+                    pick = mrng.choice(len(now), spec.mazes_per_generation, replace=False)
+                    chosen = [now[int(i)] for i in pick]
                 phases = [draw_phases(world, len(m.movers)) for m in chosen]
                 pseeds = [episode_seed(prng) if prng is not None else None for _ in chosen]
                 per_maze = evaluator.many(genomes, list(zip(chosen, phases, pseeds, strict=True)))
@@ -1026,11 +1021,6 @@ def _perturb_seeds(out: Path, spec: RunSpec, st: dict[str, Any], n: int) -> list
     return seeds
 
 
-def episode_options(spec: RunSpec, seed: int | None) -> dict[str, Any]:
-    """``spec.options`` for one episode whose perturbations are drawn from ``seed``."""
-    return spec.options | ({"perturb_seed": seed} if seed is not None else {})
-
-
 def evaluate_nets(
     maze: Maze,
     algo: str,
@@ -1051,13 +1041,14 @@ def replay(run: str | Path) -> dict[str, Any]:
     spec, maze = _read_run(out)
     w = load_winner(out)
     if "mazes" not in w:
-        opts = episode_options(spec, w["perturb_seeds"][0])
+        opts = with_perturb_seed(spec.options, w["perturb_seeds"][0])
         res = evaluate_nets(maze, spec.algo, [w["net"]], w["phases"], options=opts)
         return _checked(out, w, {"generation": w["generation"], **res.summary(0)})
     per_maze = []
     for m, ph, ps in zip(w["mazes"], w["phases"], w["perturb_seeds"], strict=True):
         net = load_winner(out)["net"]  # a fresh network for each episode
-        per_maze.append(evaluate_nets(m, spec.algo, [net], ph, options=episode_options(spec, ps)))
+        opts = with_perturb_seed(spec.options, ps)
+        per_maze.append(evaluate_nets(m, spec.algo, [net], ph, options=opts))
     r = {
         "generation": w["generation"],
         **mean_result(per_maze).summary(0),

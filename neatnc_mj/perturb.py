@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from neatnc_mj import cells as cells_mod
 from neatnc_mj.errors import NeatncError
 
 
@@ -127,8 +128,11 @@ class Perturbation:
         """The spec's physics timestep, or None for the simulator's own."""
         return next((lo for n, lo, _ in self.ranges if n == "timestep"), None)
 
-    def groups(self) -> set[str]:
-        return {KNOBS[n].group for n, _, _ in self.ranges if n != "timestep"}
+    @property
+    def moves_robot(self) -> bool:
+        """Whether it perturbs the actuators or the physics (which the ``kinematic`` motion
+        does not simulate), not only the sensors."""
+        return any(KNOBS[n].group != "sensor" for n, _, _ in self.ranges if n != "timestep")
 
     def draw(self, rng: np.random.Generator) -> dict[str, float]:
         """One episode's values of every knob (the nominal one where the spec is silent): each
@@ -410,8 +414,6 @@ class Perturber:
         """Sensor noise on the agents ``idx``'s fresh cells (n, 21) and radar (n, 8) rows (in
         place): goal cells from a noisy heading, cell flips, radar noise and dropouts, drawn in
         that order, each agent's from its generator (one draw for all in a shared episode)."""
-        from neatnc_mj import cells as cells_mod
-
         plan = self._obs_plan
         if not plan or not len(idx):
             return

@@ -147,7 +147,7 @@ class Simulator:
         pert = self.perturb
         if pert is not None and pert.timestep is not None:
             timestep = pert.timestep
-        if pert is not None and motion != "physics" and pert.groups() - {"sensor"}:
+        if pert is not None and motion != "physics" and pert.moves_robot:
             raise ValueError(
                 f"perturbations of the actuators and physics ({pert.spec}) need motion='physics'"
             )
@@ -402,8 +402,7 @@ class Simulator:
             self._state[:] = self._state0
         else:
             ps = episode_seed(self.rng) if perturb_seed is None else int(perturb_seed)
-            every = np.arange(self.n_agents)
-            self._state[:] = self._perturber.start(every, [ps], shared=True)[0]
+            self._state[:] = self._perturber.start(np.arange(self.n_agents), [ps], shared=True)
             self._mv[:, 5] = self._mv_speed * self._perturber.mover_speed(0)
         self._synced = False
         self.t = 0

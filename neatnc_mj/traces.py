@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from neatnc_mj import algorithms
+from neatnc_mj.episode import with_perturb_seed
 from neatnc_mj.errors import NeatncError
 from neatnc_mj.runfolder import RunFolderError, RunInfo
 
@@ -47,11 +48,6 @@ def _sensing(spec: dict[str, Any]) -> dict[str, Any]:
 def _options(spec: dict[str, Any]) -> dict[str, Any]:
     """The simulator options an evolution run was made with (its sensing and ``motion``)."""
     return {**_sensing(spec), "motion": spec.get("motion", "physics")}
-
-
-def _with_seed(opts: dict[str, Any], seed: int | None) -> dict[str, Any]:
-    """Episode options with the seed of the episode's perturbations (where it has some)."""
-    return opts | ({"perturb_seed": seed} if seed is not None and opts.get("perturb") else {})
 
 
 def _mismatch(message: str, strict: bool, run: Path | None = None) -> None:
@@ -103,7 +99,7 @@ def winner_trace(info: RunInfo, strict: bool = True) -> Trace:
         return trace
     from neatnc_mj.evolve import evaluate_nets
 
-    opts = _with_seed(_options(info.spec), w.get("perturb_seeds", [None])[0])
+    opts = with_perturb_seed(_options(info.spec), w.get("perturb_seeds", [None])[0])
     res = evaluate_nets(info.maze, algo, [w["net"]], w["phases"], record=[0], options=opts)
     _checked(info, float(res.fitness[0]), float(w["fitness"]), "the re-simulated winner", strict)
     return res.traces[0]
@@ -159,7 +155,7 @@ def population_traces(info: RunInfo, trust: bool = False) -> list[Trace]:
         genomes,
         phases,
         record=range(n),
-        options=_with_seed(_options(info.spec), (last.get("perturb_seeds") or [None])[0]),
+        options=with_perturb_seed(_options(info.spec), (last.get("perturb_seeds") or [None])[0]),
     )
     for i, g in enumerate(genomes):
         stored = getattr(g, "fitness", None)
@@ -182,7 +178,7 @@ def multi_traces(info: RunInfo, strict: bool = True) -> list[Trace]:
     base = copy.deepcopy(w["net"])  # each episode starts from the network's fresh state
     seeds = w.get("perturb_seeds") or [None] * len(w["mazes"])
     for maze, ph, ps in zip(w["mazes"], w["phases"], seeds, strict=True):
-        opts = _with_seed(_options(info.spec), ps)
+        opts = with_perturb_seed(_options(info.spec), ps)
         res = evaluate_nets(maze, info.spec["algo"], [copy.deepcopy(base)], ph, [0], opts)
         traces.append(res.traces[0])
         fits.append(float(res.fitness[0]))

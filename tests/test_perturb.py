@@ -330,7 +330,8 @@ def test_evolve_under_perturbation_replays_and_at_nominal_is_the_nominal_run(
     assert rep["reproduces"], rep
 
 
-def test_robustness_command_writes_curves_and_resumes(tmp_path: Path, capsys) -> None:
+def test_robustness_command_writes_curves_and_resumes(tmp_path: Path, capsys, monkeypatch) -> None:
+    from neatnc_mj import robustness
     from neatnc_mj.cli import main
 
     out, png = str(tmp_path / "r.json"), str(tmp_path / "r.png")
@@ -342,6 +343,11 @@ def test_robustness_command_writes_curves_and_resumes(tmp_path: Path, capsys) ->
     assert rec["curves"][0]["successes"] == 1  # the wall follower at nominal in this maze
     assert rec["curves"][1]["successes"] == 0  # blind to a third of its cells
     assert Path(png).stat().st_size > 1000
+
+    def rerun(_: object) -> None:
+        raise AssertionError("a point the record holds was run again")
+
+    monkeypatch.setattr(robustness, "_point", rerun)
     assert main([*args, "--out", out]) == 0  # everything there: nothing re-run, the same record
     assert json.loads(Path(out).read_text()) == rec
     capsys.readouterr()
