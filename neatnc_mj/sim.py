@@ -80,6 +80,11 @@ STATE_SPEC = _STATE
 """The MuJoCo state spec of ``Simulator.physics_state`` (``mj_setState`` takes it back)."""
 TOUCH_SLACK = 0.005
 """Slack (m) of the broadphase that decides which agents get a final-state contact check."""
+_REACH = RADIUS + TOUCH_SLACK
+_DATA_VIEWS = (
+    "_views", "_scratch_views", "_warnings", "_v_ctrl", "_v_warm", "_v_sens", "_v_mocap",
+    "_pose1",
+)  # fmt: skip
 _CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS
 FREE_TRAVEL = 0.1
 """Farther (m) than the robot drives in one control step (at most 3 cm at full speed): a robot
@@ -260,20 +265,22 @@ class Simulator:
         self._no_movers = np.zeros((1, 0, 2))
         self.__dict__.setdefault("_pins", {})
         self._atan_args = np.zeros((2, 2))
-        self._one_buf = {
-            "speed": np.zeros(1),
-            "near": np.zeros(1, dtype=bool),
-            "clear": np.zeros(1, dtype=bool),
-            "angle": np.zeros(1),
-        }
+        self._one_speed, self._one_angle = np.zeros(1), np.zeros(1)
+        self._one_near, self._one_clear = np.zeros(1, dtype=bool), np.zeros(1, dtype=bool)
+        self._pose1 = self._pose[:1]
+        self._mv_r = self._mv[:, 2].copy()
+        """(n_movers,) the movers' radii."""
+        self._size = tuple(self.maze.size)
+        self._no_mover_xy = np.zeros((0, 2))
+        self._no_mover_xy.flags.writeable = False  # shared by every State of a maze without movers
         self._spine = self.border.segments(self.sensor_radius)
         """The ``spine`` model's segments and grid (compiled with the goal cells), or None."""
         self._no_spine = (np.zeros((0, 4)), np.zeros(4))
         self._no_idx, self._no_prev = np.zeros(0, dtype=np.intp), np.zeros((0, 2))
         self._no_radar = np.zeros(0)
         d = self._threads[0]
-        self._views = {k: getattr(d, k) for k in ("ctrl", "qacc_warmstart", "sensordata")}
-        self._views["mocap_pos"] = d.mocap_pos
+        self._v_ctrl, self._v_warm = d.ctrl, d.qacc_warmstart
+        self._v_sens, self._v_mocap = d.sensordata, d.mocap_pos
         w = mujoco.mjtWarning
         self._warnings = [
             d.warning[int(k)] for k in (w.mjWARN_BADQPOS, w.mjWARN_BADQVEL, w.mjWARN_BADQACC)
@@ -294,7 +301,7 @@ class Simulator:
         pickled simulator goes on exactly where it was (PPO's exact resume)."""
         state = self.__dict__.copy()
         state["_rollout"] = len(self._threads) if len(self._threads) > 1 else 0
-        for key in ("_views", "_scratch_views", "_warnings"):  # views into the MjData, made again
+        for key in _DATA_VIEWS:  # views into the MjData (or the pose), made again
             state.pop(key, None)
         return state
 
@@ -362,7 +369,7 @@ class Simulator:
             mujoco.mj_setState(self.model, d, self._state[0], _STATE)
             self._synced = True
         if len(self._mv):
-            self._views["mocap_pos"][:, :2] = self.mover_positions()
+            self._v_mocap[:, :2] = self.mover_positions()
         mujoco.mj_kinematics(self.model, d)
         return d
 
@@ -498,7 +505,7 @@ class Simulator:
                 self.advance_movers()
             self.t += 1
             return self.state()
-        m, d, v = self.model, self._threads[0], self._views
+        m, d = self.model, self._threads[0]
         pt = self._perturber
         if pt is not None:
             a0, a1 = pt.delayed(a, self._idx1)[0].tolist()
@@ -511,10 +518,12 @@ class Simulator:
         t_end = start[0] + self._span
         if not self._synced:  # else the data holds this state since the last step's end
             mujoco.mj_setState(m, d, start, _STATE)
-        v["qacc_warmstart"].fill(0.0)  # as ``rollout`` starts every call (no initial warmstart)
-        v["ctrl"][:] = (speed - half) / ROLLING_RADIUS, (speed + half) / ROLLING_RADIUS
+        self._v_warm.fill(0.0)  # as ``rollout`` starts every call (no initial warmstart)
+        ctrl = self._v_ctrl
+        ctrl[0] = (speed - half) / ROLLING_RADIUS
+        ctrl[1] = (speed + half) / ROLLING_RADIUS
         if pt is not None:
-            ctrl = v["ctrl"][None, None, :]  # as the general path's (agents, substeps, 2)
+            ctrl = ctrl[None, None, :]  # as the general path's (agents, substeps, 2)
             pt.noisy_wheels(ctrl, self._idx1, V_MAX / ROLLING_RADIUS)
         touched = -1
         prev = self._pose[:1, :2].copy()
@@ -524,13 +533,13 @@ class Simulator:
             # these movers): no contact, so the movers' glide cannot change the robot's
             # numbers; the substeps in one call
             if nm:
-                v["mocap_pos"][:, :2] = self.mover_positions()
+                self._v_mocap[:, :2] = self.mover_positions()
             mujoco.mj_step(m, d, nstep=k)
         else:
             if nm:
                 ph = self._phase[None, :] + self._frac[:, None] * self._mv[None, :, 5]
                 self._mocap_buf[:, :, :2] = self.mover_positions(ph)
-            sensed, hit, mocap = v["sensordata"], self._hit_adr, v["mocap_pos"]
+            sensed, hit, mocap = self._v_sens, self._hit_adr, self._v_mocap
             for j in range(k):
                 if nm:
                     mocap[:] = self._mocap_buf[j]
@@ -757,16 +766,20 @@ class Simulator:
         with ``prev`` (its position before the step) ``_finish_step``'s bookkeeping too."""
         nm = len(self._mv)
         movers = self.mover_positions()[None] if nm else self._no_movers
-        pose, args, buf = self._pose[i], self._atan_args, self._one_buf
-        idx = self._idx1 if i == 0 else np.array([i])
+        args, speeds = self._atan_args, self._one_speed
+        if i == 0:
+            idx, poses = self._idx1, self._pose1
+        else:
+            idx, poses = np.array([i]), self._pose[i : i + 1]
+        pose = poses[0]
         kernels.sense_poses(
             self._state, idx, self._qpos, self._qvel, self._goal, self._walls, movers,
-            self._mv[:, 2], RADIUS + TOUCH_SLACK, self._reach_r, self._far,
-            pose[None], args, buf["speed"], buf["near"], buf["clear"],
+            self._mv_r, _REACH, self._reach_r, self._far,
+            poses, args, speeds, self._one_near, self._one_clear,
         )  # fmt: skip
         pose[2], goal_angle = np.arctan2(args[0], args[1]).tolist()  # numpy's, as ``_sense``
-        speed, near, self._clear = buf["speed"][0], buf["near"][0], bool(buf["clear"][0])
-        self._speed[i] = speed
+        near, self._clear = bool(self._one_near[0]), bool(self._one_clear[0])
+        self._speed[i] = speeds[0]
         m, d, v = self.model, self._scratch, self._scratch_views
         if nm:
             v["mocap_pos"][:, 2] = MOVER_HEIGHT / 2
@@ -789,16 +802,16 @@ class Simulator:
         if self._want_cells:
             spine = self._spine
             ends, grid = spine if spine is not None else self._no_spine
-            buf["angle"][0] = goal_angle
+            self._one_angle[0] = goal_angle
             cells = kernels.sense_cells(
-                pose[None], buf["speed"], self._goal, buf["angle"], self.sensor_radius, V_MAX,
+                poses, speeds, self._goal, self._one_angle, self.sensor_radius, V_MAX,
                 spine is not None, ends, movers, grid,
             )[0]  # fmt: skip
             if spine is None:
-                cells[cells_mod.BORDER] = self.border.border(pose[None], movers)[0]
+                cells[cells_mod.BORDER] = self.border.border(poses, movers)[0]
             self._cells[i] = cells
-        run = self._no_idx if prev is None else (self._idx1 if i == 0 else np.array([i]))
-        w, h = self.maze.size
+        run = self._no_idx if prev is None else idx
+        w, h = self._size
         kernels.one_finish(
             run,
             self._pose,
@@ -827,6 +840,6 @@ class Simulator:
             arrived=self._arrived.copy(),
             cells=self._cells.copy(),
             radar=self._radar.copy(),
-            movers=self.mover_positions(self._own),
+            movers=self.mover_positions(self._own) if len(self._mv) else self._no_mover_xy,
         )
         return s
