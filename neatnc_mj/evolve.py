@@ -171,8 +171,32 @@ def evaluate_genomes(
     return evaluate_nets(maze, algo, [make_net(g, cfg) for g in genomes], phases, record, options)
 
 
-def _eval_task(args: tuple) -> EpisodeResult:
-    return evaluate_genomes(*args)
+def _eval_task(args: tuple) -> tuple[EpisodeResult, TaskTime]:
+    t0 = time.perf_counter()
+    r = evaluate_genomes(*args)
+    return r, TaskTime(os.getpid(), t0, time.perf_counter(), len(args[3]), r.agent_steps)
+
+
+@dataclass(frozen=True)
+class TaskTime:
+    """When a worker evaluated one chunk (``time.perf_counter``, the same clock in every
+    process of one machine), how many genomes and agent-steps it held: the profile of a
+    generation's evaluation (``Progress.timing``, ``scripts/bench_evolve.py``)."""
+
+    pid: int
+    start: float
+    end: float
+    genomes: int
+    agent_steps: int
+
+
+@dataclass(frozen=True)
+class EvalTime:
+    """One ``Evaluator.many`` call: the main process's wait and its chunks' times."""
+
+    start: float
+    end: float
+    tasks: tuple[TaskTime, ...]
 
 
 def merge(parts: Sequence[EpisodeResult]) -> EpisodeResult:
@@ -209,6 +233,10 @@ def _take(r: EpisodeResult, order: np.ndarray) -> EpisodeResult:
 
 
 BACKENDS = ("local", "ray")
+CHUNKS_PER_WORKER = 1
+"""How many chunks of a generation each of several workers gets (``scripts/bench_evolve.py
+--chunks-per-worker`` measures the choice): more chunks wait less for the slowest at the
+generation's end, fewer put more robots in each rollout call and build fewer simulators."""
 WORKER_START = "fork" if sys.platform == "linux" else "spawn"
 """How the local workers start. Forked, they begin at once with everything the run has loaded
 (spawned, each imports the package, MuJoCo and numba's kernels again: 0.6-0.9 s, a tenth of a
@@ -239,6 +267,9 @@ class Evaluator:
             raise EvolveError("--address is for --backend ray")
         self.maze, self.algo, self.config_path, self.workers = maze, algo, config_path, workers
         self.options = options or {}
+        self.timeline: list[EvalTime] = []
+        """Every ``many`` call's times since the list was last cleared (the run clears it at
+        each generation's start)."""
         self._pool = self._ray = None
         if backend == "ray":
             from neatnc_mj.raysetup import ray_session
@@ -263,10 +294,12 @@ class Evaluator:
         """One episode of every genome in each (maze, phases) of ``episodes`` (or (maze, phases,
         perturb_seed) for a perturbed run's episodes): all mazes' chunks
         go to the workers as one batch (a worker that finishes a chunk takes the next), and the
-        results are those of one maze at a time."""
+        results are those of one maze at a time (they do not depend on the split)."""
         # round robin: a species' genomes are neighbours in the population and often drive
-        # alike (long or short episodes), so contiguous halves would load one worker more
-        chunks = [list(range(len(genomes)))[w :: self.workers] for w in range(self.workers)]
+        # alike (long or short episodes), so contiguous halves would load one worker more; with
+        # several workers, CHUNKS_PER_WORKER chunks each, taken by whichever worker is free
+        n = self.workers if self.workers == 1 else self.workers * CHUNKS_PER_WORKER
+        chunks = [list(range(len(genomes)))[w::n] for w in range(n)]
         chunks = [c for c in chunks if c]
         order = np.argsort(np.concatenate(chunks), kind="stable")  # back to the genomes' order
         tasks = [
@@ -275,15 +308,18 @@ class Evaluator:
             for maze, opts in [(ep[0], self._options(ep))]
             for c in chunks
         ]
+        t0 = time.perf_counter()
         if self._ray is not None:
             ray, remote = self._ray
             state = random.getstate()
-            done = ray.get([remote.remote(t) for t in tasks])  # in the order of the tasks
+            timed = ray.get([remote.remote(t) for t in tasks])  # in the order of the tasks
             random.setstate(state)
         elif self._pool is None:
-            done = [_eval_task(t) for t in tasks]
+            timed = [_eval_task(t) for t in tasks]
         else:
-            done = self._pool.map(_eval_task, tasks, chunksize=1)
+            timed = self._pool.map(_eval_task, tasks, chunksize=1)
+        done = [r for r, _ in timed]
+        self.timeline.append(EvalTime(t0, time.perf_counter(), tuple(t for _, t in timed)))
         k = len(chunks)
         return [_take(merge(done[i : i + k]), order) for i in range(0, len(done), k)]
 
@@ -428,6 +464,17 @@ class Progress:
     generations: int
     stats: dict[str, Any] | None
     """Statistics of the generation just done (None before the first)."""
+    timing: GenerationTime | None = None
+    """Where the generation's wall time went (None before the first)."""
+
+
+@dataclass(frozen=True)
+class GenerationTime:
+    """A generation's wall time (evaluation, breeding, checkpoint) and its evaluations' times."""
+
+    start: float
+    end: float
+    evaluations: tuple[EvalTime, ...]
 
 
 def evolve(
@@ -728,6 +775,7 @@ def _loop(
     try:
         while not ckpt["done"]:
             t0 = time.perf_counter()
+            evaluator.timeline.clear()
             gen = ckpt["generation"]
             items = list(pop.population.items())
             genomes = [g for _, g in items]
@@ -867,7 +915,8 @@ def _loop(
                 writer.add_scalar("evolve/agent_steps_per_s", res.agent_steps / took, gen)
                 writer.flush()
             if on_generation is not None:
-                on_generation(Progress(gen + 1, spec.generations, stats))
+                timing = GenerationTime(t0, time.perf_counter(), tuple(evaluator.timeline))
+                on_generation(Progress(gen + 1, spec.generations, stats, timing))
     finally:
         evaluator.close()
     return _finish(spec, cfg, files, ckpt)

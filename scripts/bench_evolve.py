@@ -9,7 +9,14 @@ Results of all runs must be equal (the evaluation does not depend on the number 
 Beside them: two such runs at once with one worker each (how ``neatnc experiment --jobs 2``
 uses two cores for many seeds), what the machine itself allows (two processes running bare
 ``mj_step`` at once against one alone: the ceiling of any two-worker efficiency here), and the
-start of the worker processes, which a two-worker run pays and a one-worker run does not:
+start of the worker processes, which a two-worker run pays and a one-worker run does not.
+And where a two-worker run loses against twice one worker, from the evaluator's own timeline
+(``Progress.timing``: every chunk's start and end in its worker, every generation's wall time),
+in points of efficiency that add up to the loss: the main process's serial work (breeding,
+speciation, checkpoints) while the workers wait, the wait at each generation's barrier for the
+slower worker (imbalance), sending genomes and results (transfer), and the workers' busy time
+above their share of one worker's (contention for the machine); with a per-worker profile of the
+run's longest generation:
 
     python scripts/bench_evolve.py [--maze smaze] [--algo neat-nc] [--workers 2] [--repeats 3]
 """
@@ -28,7 +35,8 @@ from typing import Any
 
 from mujoco import rollout
 
-from neatnc_mj.evolve import WORKER_START, RunSpec, evolve
+from neatnc_mj import evolve as evolve_mod
+from neatnc_mj.evolve import WORKER_START, GenerationTime, Progress, RunSpec, evolve
 
 _FIRST_USE = """
 import time
@@ -48,11 +56,70 @@ print(t1 - t0, (t3 - t2) - (t4 - t3))
 """
 
 
-def run(spec: RunSpec, workers: int) -> tuple[dict[str, Any], float]:
+def run(
+    spec: RunSpec, workers: int, timeline: list[GenerationTime] | None = None
+) -> tuple[dict[str, Any], float]:
+    """A run's result and wall time; its generations' timings appended to ``timeline``."""
+
+    def keep(p: Progress) -> None:
+        if timeline is not None and p.timing is not None:
+            timeline.append(p.timing)
+
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        r = evolve(spec, tmp, workers=workers)
+        r = evolve(spec, tmp, workers=workers, on_generation=keep)
         return r, time.perf_counter() - t0
+
+
+LOSSES = ("serial", "imbalance", "transfer", "contention")
+
+
+def losses(one: list[GenerationTime], many: list[GenerationTime], n: int) -> dict[str, float]:
+    """Where the ``n``-worker run (``many``) loses against ``n`` times the one-worker run
+    (``one``), as fractions of the ``n``-worker wall time; they sum to 1 - efficiency:
+    ``T_n - T_1 / n = (S_n - S_1 / n) + sum(E - max busy) + sum(max busy - mean busy)
+    + (sum(mean busy) - E_1 / n)`` with S the time outside evaluation, E each evaluation's
+    wait in the main process and busy each worker's time in its chunks of that evaluation."""
+
+    def split(gens: list[GenerationTime]) -> tuple[float, float, list[list[float]]]:
+        total = sum(g.end - g.start for g in gens)
+        evals = [e for g in gens for e in g.evaluations]
+        waits = sum(e.end - e.start for e in evals)
+        busy = []
+        for e in evals:
+            per: dict[int, float] = {}
+            for t in e.tasks:
+                per[t.pid] = per.get(t.pid, 0.0) + t.end - t.start
+            busy.append([*per.values(), *[0.0] * (n - len(per))])
+        return total, waits, busy
+
+    t1, e1, _ = split(one)
+    tn, en, busy = split(many)
+    out = {
+        "serial": (tn - en) - (t1 - e1) / n,
+        "transfer": en - sum(max(b) for b in busy),
+        "imbalance": sum(max(b) - sum(b) / n for b in busy),
+        "contention": sum(sum(b) / n for b in busy) - e1 / n,
+    }
+    return {k: v / tn for k, v in out.items()}
+
+
+def generation_profile(gen: GenerationTime) -> list[str]:
+    """Lines: each worker's chunks in one generation (start, busy, genomes, agent-steps)."""
+    lines = [f"  generation wall {gen.end - gen.start:.2f} s"]
+    for k, e in enumerate(gen.evaluations):
+        lines.append(f"  evaluation {k}: main process waits {e.end - e.start:.2f} s")
+        for t in sorted(e.tasks, key=lambda t: (t.pid, t.start)):
+            lines.append(
+                f"    worker {t.pid}: starts +{t.start - e.start:.3f} s, busy {t.end - t.start:.2f}"
+                f" s, {t.genomes} genomes, {t.agent_steps:,} agent-steps, ends "
+                f"{e.end - t.end:.3f} s before the main process has the results"
+            )
+    lines.append(
+        f"  outside the evaluations (breeding, speciation, checkpoint): "
+        f"{(gen.end - gen.start) - sum(e.end - e.start for e in gen.evaluations):.3f} s"
+    )
+    return lines
 
 
 def bare_physics(steps: int) -> float:
@@ -124,7 +191,14 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=os.cpu_count() or 2)
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument(
+        "--chunks-per-worker",
+        type=int,
+        default=evolve_mod.CHUNKS_PER_WORKER,
+        help="chunks of each generation per worker (evolve.CHUNKS_PER_WORKER)",
+    )
     a = p.parse_args()
+    evolve_mod.CHUNKS_PER_WORKER = a.chunks_per_worker
     spec = RunSpec(a.maze, a.algo, a.generations, a.pop, a.seed)
 
     out = subprocess.run([sys.executable, "-c", _FIRST_USE], capture_output=True, text=True)
@@ -147,10 +221,14 @@ def main() -> None:
     start = worker_start(a.workers)
     # this machine's speed drifts by 20% within minutes: every ratio is taken within one
     # repeat (one worker, then the alternatives right after it) and the median reported
-    rows = []
+    rows, lost, longest = [], [], None
     for _ in range(a.repeats):
-        r1b, wall1 = run(spec, 1)
-        rn, walln = run(spec, a.workers)
+        line1: list[GenerationTime] = []
+        linen: list[GenerationTime] = []
+        r1b, wall1 = run(spec, 1, line1)
+        rn, walln = run(spec, a.workers, linen)
+        lost.append(losses(line1, linen, a.workers))
+        longest = max(linen, key=lambda g: g.end - g.start)
         rate1 = r1["agent_steps"] / wall1
         together = concurrent_runs(spec, a.workers)
         rows.append(
@@ -176,7 +254,7 @@ def main() -> None:
         f"{a.algo} on {a.maze}, pop {a.pop}, {r1['generations']} of {a.generations} generations, "
         f"seed {a.seed}: best fitness {r1['best_fitness']:.0f}, success {r1['success']}, "
         f"{steps:,} agent-steps; equal results with 1 and {a.workers} workers: {same}; medians "
-        f"of {a.repeats} repeats"
+        f"of {a.repeats} repeats; {a.chunks_per_worker} chunk(s) a worker"
     )
     print(
         f"1 worker         : {rate1:,.0f} agent-steps/s; in mj_step "
@@ -202,6 +280,13 @@ def main() -> None:
         f"use {first:.2f} s (once per process, from numba's cache)"
     )
     print(f"paper budget     : {walln:.1f} s wall with {a.workers} workers (neatnc evolve)")
+    parts = {k: med(x[k] for x in lost) for k in LOSSES}
+    print(
+        f"where {a.workers} workers lose against {a.workers} x one ({sum(parts.values()):.0%} "
+        "of their wall time, medians): " + ", ".join(f"{k} {v:.1%}" for k, v in parts.items())
+    )
+    print(f"per-worker profile of the longest generation (last repeat, {a.workers} workers):")
+    print("\n".join(generation_profile(longest)))
     if not same:
         raise SystemExit("results differ between runs: the evaluation must not depend on workers")
 

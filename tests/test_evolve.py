@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import pickle
 from pathlib import Path
 
@@ -40,8 +41,20 @@ def comparable(run: Path) -> dict:
 def test_same_seed_same_run_with_1_or_2_workers(tmp_path: Path) -> None:
     a = evolve(TINY, tmp_path / "a", workers=1)
     evolve(TINY, tmp_path / "b", workers=1)
-    evolve(TINY, tmp_path / "c", workers=2)
+    seen: list[Progress] = []
+    evolve(TINY, tmp_path / "c", workers=2, on_generation=seen.append)
     assert comparable(tmp_path / "a") == comparable(tmp_path / "b") == comparable(tmp_path / "c")
+    # the evaluator's timeline: each generation's chunks, in two worker processes, hold the
+    # whole population and its agent-steps, inside the main process's wait, inside the generation
+    timed = [p for p in seen if p.timing is not None]
+    assert [p.generation for p in timed] == [1, 2]
+    for p in timed:
+        (ev,) = p.timing.evaluations
+        assert p.timing.start <= ev.start <= ev.end <= p.timing.end
+        assert len({t.pid for t in ev.tasks}) == 2 and os.getpid() not in {t.pid for t in ev.tasks}
+        assert sum(t.genomes for t in ev.tasks) == TINY.pop
+        assert sum(t.agent_steps for t in ev.tasks) == p.stats["agent_steps"]
+        assert all(ev.start <= t.start <= t.end <= ev.end for t in ev.tasks)
     assert a["generations"] == 2 and a["agent_steps"] > 0
     for key in ("best_fitness", "path_length", "success", "wall_time_s", "seed", "versions"):
         assert key in a
