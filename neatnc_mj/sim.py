@@ -271,6 +271,8 @@ class Simulator:
         self._mv_r = self._mv[:, 2].copy()
         """(n_movers,) the movers' radii."""
         self._size = tuple(self.maze.size)
+        self._mover_xy: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
+        """The shared phases last given to ``mover_positions`` and their centres."""
         self._no_mover_xy = np.zeros((0, 2))
         self._no_mover_xy.flags.writeable = False  # shared by every State of a maze without movers
         self._spine = self.border.segments(self.sensor_radius)
@@ -332,13 +334,19 @@ class Simulator:
     def mover_positions(self, phase: np.ndarray | None = None) -> np.ndarray:
         """Mover centres (..., n_movers, 2) at ``phase`` (default: the current shared phases);
         a pinned mover (``pin_mover``) is where it was pinned, whatever the phase."""
+        shared = phase is None or phase is self._phase
+        if shared and self._mover_xy[0] is self._phase:
+            return self._mover_xy[1].copy()
         p = self._phase if phase is None else np.asarray(phase)
         mv = self._mv
+        out = np.empty((*p.shape, 2))
         if not len(mv):
-            return np.zeros((*p.shape, 2))
-        out = np.stack(mover_centres(mv[:, 0], mv[:, 1], mv[:, 3], mv[:, 4], p), -1)
+            return out
+        out[..., 0], out[..., 1] = mover_centres(mv[:, 0], mv[:, 1], mv[:, 3], mv[:, 4], p)
         for k, xy in self._pins.items():
             out[..., k, :] = xy
+        if shared:  # the same phases give the same centres until they move on
+            self._mover_xy = (self._phase, out.copy())
         return out
 
     def pin_mover(self, k: int, xy: np.ndarray | None) -> None:
@@ -350,6 +358,7 @@ class Simulator:
             self._pins.pop(k, None)
         else:
             self._pins[k] = np.array(xy, dtype=np.float64).reshape(2)
+        self._mover_xy = (None, None)
         self._clear = False  # the far test assumed the movers' law
 
     def _timed(self, what: str, t0: float, agents: int) -> None:
