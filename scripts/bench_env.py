@@ -65,20 +65,34 @@ def physics_rate(maze: str, steps: int, seed: int) -> float:
 
 
 def single_rate(
-    env_id: str, observation: str, steps: int, seed: int, perturb: str | None = None
+    env_id: str,
+    observation: str,
+    steps: int,
+    seed: int,
+    perturb: str | None = None,
+    split: dict[str, float] | None = None,
 ) -> float:
-    """Random-action steps per second of one ``gym.make`` env (resets included)."""
+    """Random-action steps per second of one ``gym.make`` env (resets included); with
+    ``split``, the simulator's own timings (``Simulator(profile=True)``: its physics calls and
+    its sensing) are added to it, in seconds per step."""
     env = gym.make(env_id, observation=observation, perturb=perturb)
+    sim = env.unwrapped.sim
+    sim.profile = split is not None
     acts = np.random.default_rng(seed).uniform(-1, 1, (steps, 2)).astype(np.float32)
     env.reset(seed=seed)
+    sim.timings.update(physics_s=0.0, sensing_s=0.0)
     t0 = time.process_time()
     for a in acts:
         _, _, term, trunc, _ = env.step(a)
         if term or trunc:
             env.reset()
-    rate = steps / (time.process_time() - t0)
+    took = time.process_time() - t0
+    if split is not None:
+        for k in ("physics_s", "sensing_s"):
+            split[k] = split.get(k, 0.0) + sim.timings[k] / steps
+        split["step_s"] = split.get("step_s", 0.0) + took / steps
     env.close()
-    return rate
+    return steps / took
 
 
 def make_vec_rate(
@@ -103,6 +117,11 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=3000, help="env steps to time per case")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--breakdown",
+        action="store_true",
+        help="also time where one cells env's step goes (its physics calls, sensing, the rest)",
+    )
     p.add_argument(
         "--perturb",
         metavar="SPEC",
@@ -145,6 +164,20 @@ def main() -> None:
         target = 0.67 if k.startswith("gym.make,") else 0.9
         mark = "ok" if ratio >= target else f"below {target}"
         print(f"{k:28s} {statistics.median(v):9,.0f} steps/s = {ratio:4.2f} x physics ({mark})")
+    if a.breakdown:
+        split: dict[str, float] = {}
+        for _ in range(a.repeats):
+            single_rate(env_id, "cells", a.steps, a.seed, split=split)
+        us = {k: v / a.repeats * 1e6 for k, v in split.items()}
+        bare = 1e6 / statistics.median(phys)
+        rest = us["step_s"] - us["physics_s"] - us["sensing_s"]
+        print(
+            f"one cells env's step, {us['step_s']:.0f} us (wall clock inside, CPU time around): "
+            f"its physics calls {us['physics_s']:.0f} us (bare mj_step replaying the same "
+            f"steps: {bare:.0f} us), sensing {us['sensing_s']:.0f} us, the rest (the env's "
+            f"reward, observation and info, the step's own bookkeeping, Gymnasium's wrappers) "
+            f"{rest:.0f} us"
+        )
     if a.perturb:
         print("perturbed rows: against the nominal physics, so their ratio counts the noise, the")
         print("delay and the episode's model as well as the sensing")
