@@ -236,7 +236,9 @@ BACKENDS = ("local", "ray")
 CHUNKS_PER_WORKER = 1
 """How many chunks of a generation each of several workers gets (``scripts/bench_evolve.py
 --chunks-per-worker`` measures the choice): more chunks wait less for the slowest at the
-generation's end, fewer put more robots in each rollout call and build fewer simulators."""
+generation's end, but each chunk pays the per-step cost of a simulator for its longest episode.
+Measured here (S maze, paper budget, two workers): 1 chunk a worker 94% of twice one worker, 2
+chunks 82%, 4 chunks 71%."""
 WORKER_START = "fork" if sys.platform == "linux" else "spawn"
 """How the local workers start. Forked, they begin at once with everything the run has loaded
 (spawned, each imports the package, MuJoCo and numba's kernels again: 0.6-0.9 s, a tenth of a
