@@ -15,8 +15,9 @@ And where a two-worker run loses against twice one worker, from the evaluator's 
 in points of efficiency that add up to the loss: the main process's serial work (breeding,
 speciation, checkpoints) while the workers wait, the wait at each generation's barrier for the
 slower worker (imbalance), sending genomes and results (transfer), and the workers' busy time
-above their share of one worker's (contention for the machine); with a per-worker profile of the
-run's longest generation:
+above their share of one worker's (contention: the machine's own, which the ceiling measures, and
+the cost of two simulators stepping half the population each instead of one all of it); with a
+per-worker profile of the run's longest generation:
 
     python scripts/bench_evolve.py [--maze smaze] [--algo neat-nc] [--workers 2] [--repeats 3]
 """
