@@ -15,8 +15,10 @@ One option, ``cells``, names the model everywhere (``Simulator``, the Gymnasium 
 
 Options separate the factors (``MODEL:key=value,...``): ``geometry:walls=spine,movers=shape``
 (walls seen from their centre line, movers by their whole disc), ``paper:spacing=0.02`` (denser
-points), ``rays:n=72``. Every model reads the obstacles from the compiled MuJoCo model (wall box
-geoms, mover cylinders on mocap bodies) and the movers' current positions.
+points), ``rays:n=72``, ``spine:mover_value=0.5`` (a cell that only a mover occupies reads 0.5
+instead of 1, so a network can tell the mover from a wall; a study factor of issue 24). Every
+model reads the obstacles from the compiled MuJoCo model (wall box geoms, mover cylinders on mocap
+bodies) and the movers' current positions.
 """
 
 from __future__ import annotations
@@ -128,6 +130,9 @@ class Geometry(BorderModel):
 
     walls: str = "shape"
     movers: str = "shape"
+    mover_value: float = 1.0
+    """What a cell that only movers occupy reads (a wall's cell reads 1); below 1 needs the
+    spines of both (``spine:mover_value=V``)."""
     name: ClassVar[str] = "geometry"
 
     def bind(self, model: mujoco.MjModel, radius: float) -> None:
@@ -147,11 +152,13 @@ class Geometry(BorderModel):
         self._derive()
 
     def segments(self, radius: float) -> tuple[np.ndarray, np.ndarray] | None:
-        if not self._points or radius != self._occ.radius:
+        if not self._points or radius != self._occ.radius or self.mover_value != 1.0:
             return None
         return self._occ._ends, self._occ._grid
 
     def border(self, poses: np.ndarray, movers: np.ndarray) -> np.ndarray:
+        if self._points and self.mover_value != 1.0:
+            return self._occ.points_border_apart(poses, movers, self.mover_value)
         if self._points:
             return self._occ.points_border(poses, movers)
         discs = np.concatenate(
@@ -220,7 +227,8 @@ def _defaults(cls: type[BorderModel]) -> dict[str, object]:
 def _usage() -> str:
     return (
         "choose spine, geometry, paper or rays, with options as MODEL:key=value "
-        "(geometry:walls=shape|spine,movers=shape|spine; paper:spacing=M; rays:n=N)"
+        "(geometry:walls=shape|spine,movers=shape|spine; spine:mover_value=V; paper:spacing=M; "
+        "rays:n=N)"
     )
 
 
@@ -250,6 +258,13 @@ def parse_cells(text: str) -> BorderModel:
     for key in ("walls", "movers"):
         if getattr(model, key, "shape") not in SHAPES:
             raise ValueError(f"{key} must be shape or spine in cells {text!r}")
+    value = getattr(model, "mover_value", 1.0)
+    if not 0.0 < value <= 1.0:
+        raise ValueError(f"mover_value must be in (0, 1] in cells {text!r}")
+    if value != 1.0 and (model.walls, model.movers) != ("spine", "spine"):  # type: ignore[attr-defined]
+        raise ValueError(
+            f"mover_value needs the spines of walls and movers (spine:mover_value=V), got {text!r}"
+        )
     if getattr(model, "n", 1) < 1 or not getattr(model, "spacing", 1.0) > 0:
         raise ValueError(f"rays:n must be >= 1 and paper:spacing > 0 in cells {text!r}")
     return model

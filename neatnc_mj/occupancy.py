@@ -278,6 +278,17 @@ class Occupancy:
         pts = points if points.ndim == 3 else np.broadcast_to(points, (n, *points.shape))
         return segments_border(poses, self._ends, pts, self._grid, self.radius)
 
+    def points_border_apart(
+        self, poses: np.ndarray, points: np.ndarray, mover_value: float
+    ) -> np.ndarray:
+        """``points_border`` where a cell that only the ``points`` (the movers) occupy reads
+        ``mover_value`` instead of 1: the walls' grid and the movers' grid, each compiled."""
+        n = len(poses)
+        pts = points if points.ndim == 3 else np.broadcast_to(points, (n, *points.shape))
+        walls = segments_border(poses, self._ends, pts[:, :0], self._grid, self.radius)
+        movers = segments_border(poses, self._ends[:0], pts, self._grid, self.radius)
+        return np.maximum(walls, mover_value * movers)
+
     def border(self, poses: np.ndarray, discs: np.ndarray) -> np.ndarray:
         """(n, 9) float 0/1 border grids of ``poses`` (n, 3); ``discs`` (M, 3) shared by every
         agent or (n, M, 3) per agent: centre x, y and radius of each moving disc."""

@@ -309,3 +309,40 @@ def test_segments_and_points_equal_the_general_test_on_zero_width_shapes(name: s
     as_discs = discs_fire(poses, np.column_stack([pts, np.zeros(n)]), R, _square_candidates(R))
     assert as_points.any(1).mean() > 0.7
     np.testing.assert_array_equal(as_points, as_discs)
+
+
+def test_mover_value_marks_cells_only_a_mover_occupies() -> None:
+    # the robot at (3, 2) facing +x in the 6 x 4 arena, a wall stub ahead-left and a mover
+    # gliding through: a wall's cell reads 1, a cell only the mover enters reads 0.5, and the
+    # cells equal the default model's where the mover is out of reach
+    from test_sensors import sense
+
+    stub = Wall(3.55, 2.55, 3.65, 2.9)  # ahead-left (cell 8)
+    mv = Mover(cx=3.0, cy=2.0, radius=0.15, range_x=0.0, range_y=0.6, speed=0.05)
+    maze = arena(walls=[stub], movers=[mv])
+    apart = Simulator(maze, 1, cells="spine:mover_value=0.5", observe=("cells",))
+    plain = Simulator(maze, 1, observe=("cells",))
+    assert apart.cells == "geometry:walls=spine,movers=spine,mover_value=0.5"
+    assert parse_cells(apart.cells).spec() == apart.cells
+    for sim in (apart, plain):
+        sim.reset()
+    # phase 0: the mover at (3, 2.6), straight left (cell 7); phase pi: (3, 1.4), right (1)
+    for phase, cell in ((0.0, 7), (math.pi, 1)):
+        a = sense(apart, 3.0, 2.0, 0.0, phase=[phase]).cells[0, cells.BORDER]
+        p = sense(plain, 3.0, 2.0, 0.0, phase=[phase]).cells[0, cells.BORDER]
+        assert a[8] == p[8] == 1.0  # the wall stub
+        assert p[cell] == 1.0 and a[cell] == 0.5
+        others = [k for k in range(9) if k not in (cell, 8)]
+        np.testing.assert_array_equal(a[others], p[others])
+    # out of the mover's reach (the robot at (5, 1)) the two models are the same
+    a = sense(apart, 5.0, 1.0, 0.0, phase=[0.0]).cells[0]
+    p = sense(plain, 5.0, 1.0, 0.0, phase=[0.0]).cells[0]
+    np.testing.assert_array_equal(a, p)
+
+
+@pytest.mark.parametrize(
+    "bad", ["spine:mover_value=0", "spine:mover_value=1.5", "geometry:mover_value=0.5"]
+)
+def test_bad_mover_values_get_one_line(bad: str) -> None:
+    with pytest.raises(ValueError, match="mover_value"):
+        parse_cells(bad)

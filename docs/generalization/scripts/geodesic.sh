@@ -6,8 +6,10 @@
 # in the same 30 mazes with N movers each instead of one, CUR=G spends the first G generations
 # in 30 small mazes (2 x 2 cells, one mover each: --curriculum-mazes
 # random:30@2000:cols=2:rows=2:movers=1) and the rest in the 30 training mazes, NOV=1 breeds for
-# novelty (evolve --novelty; the fitness still picks the winner). The folder's name says which:
-# neat-nc-geo[-kK][-pPOP][-gGENS][-v][-mN][-cG][-n]-sS; SEEDS= picks seeds.
+# novelty (evolve --novelty; the fitness still picks the winner), MV=V shows the movers apart from
+# the walls in the border cells (--cells spine:mover_value=V: a cell only a mover occupies reads V).
+# The folder's name says which: neat-nc-geo[-kK][-pPOP][-gGENS][-v][-mN][-cG][-n][-mvV]-sS;
+# SEEDS= picks seeds.
 # Resumable; one core per shell.
 cd "$(dirname "$0")/../../.." && { [ ! -f .venv/bin/activate ] || . .venv/bin/activate; }
 M=${M:-1}; TRAIN="random:30@0:movers=$M"; HELD="random:100@1000:movers=1"
@@ -17,6 +19,7 @@ EXTRA=(); [ -z "$VAL" ] || { TAG="$TAG-v"; EXTRA=(--validation-mazes "$VALSET");
 [ "$M" = 1 ] || TAG="$TAG-m$M"
 [ -z "$CUR" ] || { TAG="$TAG-c$CUR"; EXTRA+=(--curriculum-mazes "random:30@2000:cols=2:rows=2:movers=1" --curriculum-generations "$CUR"); }
 [ -z "$NOV" ] || { TAG="$TAG-n"; EXTRA+=(--novelty); }
+[ -z "$MV" ] || { TAG="$TAG-mv$MV"; EXTRA+=(--cells "spine:mover_value=$MV"); }
 for s in ${SEEDS:-0 1 2 3 4}; do
   d=runs/gen/neat-nc-geo$TAG-s$s
   [ -f $d/result.json ] || neatnc evolve --algo neat-nc --fitness geodesic --train-mazes "$TRAIN" \
