@@ -238,7 +238,7 @@ def main() -> None:
                 r1["agent_steps"] / walln,
                 walln,
                 together / (a.workers * rate1),
-                ceiling(a.workers, repeats=1),
+                ceiling(a.workers, repeats=3),
                 r1b,
                 rn,
             )
