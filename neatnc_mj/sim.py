@@ -262,6 +262,8 @@ class Simulator:
         self._clear = False
         """Whether the one robot is farther than it drives in a step from every wall and mover
         (measured by ``_sense_one``): its next step then needs no touch test per substep."""
+        self._clear_all = np.zeros(self.n_agents, dtype=bool)
+        """The same for every agent, as its last sensing measured it (``_step_lone``)."""
         self._no_movers = np.zeros((1, 0, 2))
         self.__dict__.setdefault("_pins", {})
         self._atan_args = np.zeros((2, 2))
@@ -360,6 +362,7 @@ class Simulator:
             self._pins[k] = np.array(xy, dtype=np.float64).reshape(2)
         self._mover_xy = (None, None)
         self._clear = False  # the far test assumed the movers' law
+        self._clear_all[:] = False
 
     def _timed(self, what: str, t0: float, agents: int) -> None:
         self.timings[f"{what}_s"] += time.perf_counter() - t0
@@ -443,6 +446,8 @@ class Simulator:
         r = len(running)
         if self.motion == "kinematic":
             return self._step_kinematic(a, running)
+        if r == 1 and self._own is None and self._perturber is None and self.one_robot_path:
+            return self._step_lone(a, running)
         if r:
             ctrl = self._ctrl[:r]
             # movers glide along their formula during the step and end exactly on it
@@ -508,37 +513,58 @@ class Simulator:
         a0, a1 = a[0].tolist()
         if not (math.isfinite(a0) and math.isfinite(a1)):
             raise ValueError("actions must be finite numbers (got NaN or inf)")
-        k, nm = self.substeps, len(self._phase)
+        nm = len(self._phase)
         if self._collided[0] or self._arrived[0]:
             if nm:
                 self.advance_movers()
             self.t += 1
             return self.state()
-        m, d = self.model, self._threads[0]
+        m = self.model
         pt = self._perturber
         if pt is not None:
             a0, a1 = pt.delayed(a, self._idx1)[0].tolist()
             m = pt.models[0]
+        prev = self._pose[:1, :2].copy()
+        touched = self._physics_lone(0, a0, a1, m, self._clear, self._synced)
+        self._synced = True
+        t0 = time.perf_counter() if self.profile else 0.0
+        self._sense_one(0, touched >= 0, prev)
+        if pt is not None:
+            self._perturb_senses(self._idx1)
+        if self.profile:
+            self._timed("sensing", t0, 1)
+        return self.state()
+
+    def _physics_lone(
+        self, i: int, a0: float, a1: float, m: mujoco.MjModel, clear: bool, synced: bool
+    ) -> int:
+        """Agent ``i``'s physics of one control step in the first MjData, as ``rollout``
+        computes it (``_step_one``'s, for any one running agent): the substeps in one
+        ``mj_step`` call when ``clear``, else in a loop of ``mj_step1``/``mj_step2`` that stops
+        at the state where the contact sensor fires; the movers moved on, its state and
+        ``_collided`` set; the substep it touched at, or -1."""
+        k, nm = self.substeps, len(self._phase)
+        d = self._threads[0]
         # robot.commands, then robot.wheel_speeds, as ``kernels.wheel_controls`` computes them
         omega = OMEGA_MAX * min(max(a0, -1.0), 1.0)
         speed = V_MAX * min(max((a1 + 1.0) * 0.5, 0.0), 1.0)
         half = omega * (WHEEL_BASE / 2.0)
-        start = self._state[0]
+        start = self._state[i]
         t_end = start[0] + self._span
-        if not self._synced:  # else the data holds this state since the last step's end
+        if not synced:  # else the data holds this state since the last step's end
             mujoco.mj_setState(m, d, start, _STATE)
         self._v_warm.fill(0.0)  # as ``rollout`` starts every call (no initial warmstart)
         ctrl = self._v_ctrl
         ctrl[0] = (speed - half) / ROLLING_RADIUS
         ctrl[1] = (speed + half) / ROLLING_RADIUS
+        pt = self._perturber
         if pt is not None:
             ctrl = ctrl[None, None, :]  # as the general path's (agents, substeps, 2)
             pt.noisy_wheels(ctrl, self._idx1, V_MAX / ROLLING_RADIUS)
         touched = -1
-        prev = self._pose[:1, :2].copy()
         t0 = time.perf_counter() if self.profile else 0.0
-        if self._clear:
-            # nothing within reach during the step (``_sense_one`` measured it at this pose and
+        if clear:
+            # nothing within reach during the step (the sensing measured it at this pose and
             # these movers): no contact, so the movers' glide cannot change the robot's
             # numbers; the substeps in one call
             if nm:
@@ -564,24 +590,28 @@ class Simulator:
         self.t += 1
         if touched != 0:
             mujoco.mj_getState(m, d, start, _STATE)
-        self._synced = True
         bad = self._warnings[0].number + self._warnings[1].number + self._warnings[2].number
         if bad != self._bad or (
             touched < 0 and not (abs(d.time - t_end) <= 1e-9 and math.isfinite(sum(start.tolist())))
         ):
             self._bad = bad
             raise SimulationError(
-                f"MuJoCo diverged (and reset) for agent(s) [0] at control step "
+                f"MuJoCo diverged (and reset) for agent(s) [{i}] at control step "
                 f"{self.t} in maze {self.maze.name!r}; try a smaller timestep"
             )
-        self._collided[0] = touched >= 0
-        t0 = time.perf_counter() if self.profile else 0.0
-        self._sense_one(0, touched >= 0, prev)
-        if pt is not None:
-            self._perturb_senses(self._idx1)
-        if self.profile:
-            self._timed("sensing", t0, 1)
-        return self.state()
+        self._collided[i] = touched >= 0
+        return touched
+
+    def _step_lone(self, a: np.ndarray, running: np.ndarray) -> State:
+        """``step`` of an n-agent simulator with one agent left running (a chunk's tail in
+        evolution): its physics as the one-robot path's (equal to ``rollout``'s, without the
+        call's fixed cost), the rest as the general path."""
+        i = int(running[0])
+        a0, a1 = a[i].tolist()
+        prev = self._pose[running, :2].copy()
+        self._physics_lone(i, a0, a1, self.model, bool(self._clear_all[i]), False)
+        self._synced = False  # the first MjData holds agent i's state, not agent 0's
+        return self._finish_step(running, prev)
 
     def _step_kinematic(self, a: np.ndarray, running: np.ndarray) -> State:
         """The paper's 2D kinematics instead of physics (``motion="kinematic"``, for the
@@ -718,6 +748,7 @@ class Simulator:
             self._mv[:, 2], RADIUS + TOUCH_SLACK, self._reach_r, self._far,
             poses, atan_args, speed, near, clear,
         )  # fmt: skip
+        self._clear_all[idx] = clear
         angles = np.arctan2(atan_args[0], atan_args[1])  # numpy's: headings, goal directions
         poses[:, 2] = angles[:n]
         self._pose[idx] = poses
@@ -788,6 +819,7 @@ class Simulator:
         )  # fmt: skip
         pose[2], goal_angle = np.arctan2(args[0], args[1]).tolist()  # numpy's, as ``_sense``
         near, self._clear = bool(self._one_near[0]), bool(self._one_clear[0])
+        self._clear_all[i] = self._clear
         self._speed[i] = speeds[0]
         m, d, v = self.model, self._scratch, self._scratch_views
         if nm:

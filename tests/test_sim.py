@@ -356,6 +356,45 @@ def test_the_one_robot_path_is_the_general_path_bit_for_bit(
     assert 0 < clear < len(fast)  # both ways of stepping ran
 
 
+def _tail_run(maze: str, one_path: bool) -> tuple[np.ndarray, int, int]:
+    """Five robots of one simulator until all have ended, four driving at random (they end
+    early) and one following the wall: per step every robot's pose, cells, radar, path, ends and
+    full state; how many steps had one robot left and how many of those it was clear of
+    everything."""
+    from neatnc_mj.classical import WallFollower
+    from neatnc_mj.mazegen import resolve_maze
+
+    sim = Simulator(resolve_maze(maze), 5, seed=1)
+    sim.one_robot_path = one_path
+    s = sim.reset()
+    follower, rng = WallFollower(), np.random.default_rng(0)
+    rows, lone, clear = [], 0, 0
+    for _ in range(1000):
+        if s.done.all():
+            break
+        a = np.vstack([rng.uniform(-1, 1, (4, 2)), follower.activate(s.cells[4])])
+        if (~s.done).sum() == 1:
+            lone += 1
+            clear += bool(sim._clear_all[np.flatnonzero(~s.done)[0]])
+        s = sim.step(a)
+        rows.append(np.concatenate([s.pose.ravel(), s.cells.ravel(), s.radar.ravel()]))
+        rows[-1] = np.concatenate([rows[-1], s.path_length, s.collided, s.arrived])
+        rows[-1] = np.concatenate([rows[-1], sim._state.ravel(), s.movers.ravel()])
+    return np.array(rows), lone, clear
+
+
+@pytest.mark.parametrize("maze", ["random@3:movers=2", "dynamic", "smaze"])
+def test_the_last_running_robot_steps_as_rollout_bit_for_bit(maze: str) -> None:
+    """With one robot left among several (a chunk's tail in evolution) the simulator steps it
+    as the one-robot path does: every number equals stepping it through ``rollout``."""
+    fast, lone, clear = _tail_run(maze, True)
+    general, lone_g, _ = _tail_run(maze, False)
+    assert lone == lone_g and lone > 0
+    assert fast.shape == general.shape
+    assert (fast.view(np.uint64) == general.view(np.uint64)).all()
+    assert 0 < clear <= lone  # the one-call way ran (and, in most mazes, the loop)
+
+
 def test_one_robot_divergence_is_reported() -> None:
     sim = Simulator(arena(), 1, seed=0)
     sim.reset()
