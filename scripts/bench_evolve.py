@@ -34,6 +34,7 @@ import tempfile
 import time
 from typing import Any
 
+import mujoco
 from mujoco import rollout
 
 from neatnc_mj import evolve as evolve_mod
@@ -73,6 +74,7 @@ def run(
 
 
 LOSSES = ("serial", "imbalance", "transfer", "contention")
+PHYSICS_CALLS = ("mj_step", "mj_step1", "mj_step2")
 
 
 def losses(one: list[GenerationTime], many: list[GenerationTime], n: int) -> dict[str, float]:
@@ -206,19 +208,27 @@ def main() -> None:
     imports, first = (float(x) for x in out.stdout.split())
     run(RunSpec(a.maze, a.algo, 1, 4, a.seed), 1)  # warm-up: the kernels' first use
 
+    # the physics calls: mujoco.rollout, and mj_step / mj_step1 / mj_step2, which the
+    # simulator calls itself for the last running robot of a chunk
     spent = [0.0]
-    inner = rollout.Rollout.rollout
+    physics = [(rollout.Rollout, "rollout")] + [(mujoco, f) for f in PHYSICS_CALLS]
+    inner = [getattr(owner, name) for owner, name in physics]
 
-    def timed(self, *args, **kwargs):  # noqa: ANN001, ANN202
-        t0 = time.perf_counter()
-        try:
-            return inner(self, *args, **kwargs)
-        finally:
-            spent[0] += time.perf_counter() - t0
+    def timed(f):  # noqa: ANN001, ANN202
+        def call(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+            t0 = time.perf_counter()
+            try:
+                return f(*args, **kwargs)
+            finally:
+                spent[0] += time.perf_counter() - t0
 
-    rollout.Rollout.rollout = timed
+        return call
+
+    for (owner, name), f in zip(physics, inner, strict=True):
+        setattr(owner, name, timed(f))
     r1, wall_timed = run(spec, 1)
-    rollout.Rollout.rollout = inner
+    for (owner, name), f in zip(physics, inner, strict=True):
+        setattr(owner, name, f)
     start = worker_start(a.workers)
     # this machine's speed drifts by 20% within minutes: every ratio is taken within one
     # repeat (one worker, then the alternatives right after it) and the median reported
@@ -260,7 +270,7 @@ def main() -> None:
     print(
         f"1 worker         : {rate1:,.0f} agent-steps/s; in mj_step "
         f"{spent[0] / wall_timed:.0%}, outside {1 - spent[0] / wall_timed:.0%} "
-        f"(timed run: {spent[0]:.1f} of {wall_timed:.1f} s in mujoco.rollout)"
+        f"(timed run: {spent[0]:.1f} of {wall_timed:.1f} s in mujoco.rollout and mj_step calls)"
     )
     print(
         f"{a.workers} workers        : {raten:,.0f} agent-steps/s ({walln:.1f} s); efficiency "
