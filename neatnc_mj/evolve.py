@@ -16,6 +16,7 @@ import multiprocessing as mp
 import os
 import platform
 import random
+import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -232,6 +233,15 @@ def _take(r: EpisodeResult, order: np.ndarray) -> EpisodeResult:
     )
 
 
+def _worker_signals() -> None:
+    """A forked worker leaves SIGTERM to the system and Ctrl-C to the main process. Forked
+    from the CLI it inherits the handler that turns SIGTERM into KeyboardInterrupt; once (CI,
+    `neatnc evolve --workers 2` in a test) ``Pool.terminate`` then waited for ever on a worker
+    still waiting for its next task, so a terminated worker now simply ends."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 BACKENDS = ("local", "ray")
 CHUNKS_PER_WORKER = 1
 """How many chunks of a generation each of several workers gets (``scripts/bench_evolve.py
@@ -282,7 +292,7 @@ class Evaluator:
             self._ray = (ray, ray.remote(num_cpus=1)(_eval_task))
             random.setstate(state)
         elif workers > 1:
-            self._pool = mp.get_context(WORKER_START).Pool(workers)
+            self._pool = mp.get_context(WORKER_START).Pool(workers, initializer=_worker_signals)
 
     def __call__(
         self, genomes: Sequence[Any], phases: np.ndarray, maze: Maze | None = None
@@ -329,9 +339,14 @@ class Evaluator:
         """The episode options of one (maze, phases[, perturb_seed]) episode."""
         return with_perturb_seed(self.options, episode[2] if len(episode) > 2 else None)
 
-    def close(self) -> None:
+    def close(self, wait: bool = False) -> None:
+        """Stop the workers: with ``wait`` (the run is done) let them end on their own, else
+        (an error, an interrupt) terminate them."""
         if self._pool is not None:
-            self._pool.terminate()
+            if wait:
+                self._pool.close()
+            else:
+                self._pool.terminate()
             self._pool.join()
             self._pool = None
         if self._ray is not None:
@@ -919,6 +934,7 @@ def _loop(
             if on_generation is not None:
                 timing = GenerationTime(t0, time.perf_counter(), tuple(evaluator.timeline))
                 on_generation(Progress(gen + 1, spec.generations, stats, timing))
+        evaluator.close(wait=True)
     finally:
         evaluator.close()
     return _finish(spec, cfg, files, ckpt)

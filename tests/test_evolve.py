@@ -300,3 +300,36 @@ def test_replay_needs_no_pickle(tmp_path: Path) -> None:
         p.unlink()
     again = replay(out)
     assert again["fitness"] == r["best_fitness"] and again["success"] == r["success"]
+
+
+@pytest.mark.slow  # forks 24 workers
+def test_workers_end_under_the_cli_sigterm_handler() -> None:
+    """Forked under ``neatnc``'s SIGTERM handler, the workers still end when the pool is
+    terminated at once (an error right after the start) or closed after work; a hang here
+    fails by the alarm instead of blocking the suite."""
+    import signal
+    from importlib import resources
+
+    from neatnc_mj import cli
+    from neatnc_mj.evolve import Evaluator
+    from neatnc_mj.mazegen import resolve_maze
+
+    cfg = str(resources.files("neatnc_mj") / "configs" / "neat-nc.ini")
+
+    def hung(signum: int, frame: object) -> None:
+        raise TimeoutError("a worker pool did not end")
+
+    before = signal.signal(signal.SIGTERM, cli._terminate)
+    alarm = signal.signal(signal.SIGALRM, hung)
+    signal.alarm(120)
+    try:
+        for _ in range(10):
+            Evaluator(resolve_maze("smaze"), "neat-nc", cfg, workers=2).close()
+        ev = Evaluator(resolve_maze("smaze"), "neat-nc", cfg, workers=2)
+        assert ev._pool.map(abs, [1, -2]) == [1, 2]  # the pool works
+        ev.close(wait=True)
+        assert ev._pool is None
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, alarm)
+        signal.signal(signal.SIGTERM, before)
