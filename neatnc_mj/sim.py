@@ -259,11 +259,10 @@ class Simulator:
         self._synced = False
         """Whether the one-robot path's MjData holds the robot's state (its next step need not
         set it); anything else that writes the state clears it."""
-        self._clear = False
-        """Whether the one robot is farther than it drives in a step from every wall and mover
-        (measured by ``_sense_one``): its next step then needs no touch test per substep."""
-        self._clear_all = np.zeros(self.n_agents, dtype=bool)
-        """The same for every agent, as its last sensing measured it (``_step_lone``)."""
+        self._clear = np.zeros(self.n_agents, dtype=bool)
+        """Whether each agent is farther than it drives in a step from every wall and mover, as
+        its last sensing measured it: its next step alone (the one-robot path, a lone running
+        agent) then needs no touch test per substep."""
         self._no_movers = np.zeros((1, 0, 2))
         self.__dict__.setdefault("_pins", {})
         self._atan_args = np.zeros((2, 2))
@@ -275,8 +274,8 @@ class Simulator:
         self._size = tuple(self.maze.size)
         self._mover_xy: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
         """The shared phases last given to ``mover_positions`` and their centres."""
-        self._no_mover_xy = np.zeros((0, 2))
-        self._no_mover_xy.flags.writeable = False  # shared by every State of a maze without movers
+        self._fan = getattr(self.border, "fan", None) if self._want_cells else None
+        """The ``rays`` model's ray fan, whose cells only the n-agent sensing computes."""
         self._spine = self.border.segments(self.sensor_radius)
         """The ``spine`` model's segments and grid (compiled with the goal cells), or None."""
         self._no_spine = (np.zeros((0, 4)), np.zeros(4))
@@ -361,8 +360,7 @@ class Simulator:
         else:
             self._pins[k] = np.array(xy, dtype=np.float64).reshape(2)
         self._mover_xy = (None, None)
-        self._clear = False  # the far test assumed the movers' law
-        self._clear_all[:] = False
+        self._clear[:] = False  # the far test assumed the movers' law
 
     def _timed(self, what: str, t0: float, agents: int) -> None:
         self.timings[f"{what}_s"] += time.perf_counter() - t0
@@ -525,8 +523,10 @@ class Simulator:
             a0, a1 = pt.delayed(a, self._idx1)[0].tolist()
             m = pt.models[0]
         prev = self._pose[:1, :2].copy()
-        touched = self._physics_lone(0, a0, a1, m, self._clear, self._synced)
+        touched = self._physics_lone(0, a0, a1, m, bool(self._clear[0]), self._synced)
         self._synced = True
+        if self._fan is not None:  # the ray fan's cells: the general path's sensing
+            return self._finish_step(self._idx1, prev)
         t0 = time.perf_counter() if self.profile else 0.0
         self._sense_one(0, touched >= 0, prev)
         if pt is not None:
@@ -609,7 +609,7 @@ class Simulator:
         i = int(running[0])
         a0, a1 = a[i].tolist()
         prev = self._pose[running, :2].copy()
-        self._physics_lone(i, a0, a1, self.model, bool(self._clear_all[i]), False)
+        self._physics_lone(i, a0, a1, self.model, bool(self._clear[i]), False)
         self._synced = False  # the first MjData holds agent i's state, not agent 0's
         return self._finish_step(running, prev)
 
@@ -733,11 +733,10 @@ class Simulator:
 
     def _sense_exact(self, idx: np.ndarray, known_hit: np.ndarray) -> None:
         """What the sensors measure, unperturbed."""
-        fan = getattr(self.border, "fan", None) if self._want_cells else None
+        fan = self._fan
         if len(idx) == 1 and self._own is None and fan is None:
             self._sense_one(int(idx[0]), bool(known_hit[0]))
             return
-        self._clear = False  # the one-robot path's far test: not measured here
         n, own = len(idx), self._own is not None
         movers = self.mover_positions(self._own[idx] if own else None)
         each = movers if own else np.broadcast_to(movers, (n, *movers.shape))
@@ -745,10 +744,10 @@ class Simulator:
         near, clear = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
         kernels.sense_poses(
             self._state, idx, self._qpos, self._qvel, self._goal, self._walls, each,
-            self._mv[:, 2], RADIUS + TOUCH_SLACK, self._reach_r, self._far,
+            self._mv_r, _REACH, self._reach_r, self._far,
             poses, atan_args, speed, near, clear,
         )  # fmt: skip
-        self._clear_all[idx] = clear
+        self._clear[idx] = clear
         angles = np.arctan2(atan_args[0], atan_args[1])  # numpy's: headings, goal directions
         poses[:, 2] = angles[:n]
         self._pose[idx] = poses
@@ -818,8 +817,8 @@ class Simulator:
             poses, args, speeds, self._one_near, self._one_clear,
         )  # fmt: skip
         pose[2], goal_angle = np.arctan2(args[0], args[1]).tolist()  # numpy's, as ``_sense``
-        near, self._clear = bool(self._one_near[0]), bool(self._one_clear[0])
-        self._clear_all[i] = self._clear
+        near = bool(self._one_near[0])
+        self._clear[i] = self._one_clear[0]
         self._speed[i] = speeds[0]
         m, d, v = self.model, self._scratch, self._scratch_views
         if nm:
@@ -881,6 +880,6 @@ class Simulator:
             arrived=self._arrived.copy(),
             cells=self._cells.copy(),
             radar=self._radar.copy(),
-            movers=self.mover_positions(self._own) if len(self._mv) else self._no_mover_xy,
+            movers=self.mover_positions(self._own),
         )
         return s

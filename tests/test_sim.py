@@ -316,7 +316,7 @@ def _one_robot_run(maze: str, observation: str, cells: str, one_path: bool, pert
             wall = episode < 2
             a = np.array(follower.activate(s.cells[0])) if wall else rng.uniform(-1, 1, 2)
             _, reward, terminated, _, info = env.step(a)
-            s, clear = env.state, clear + env.sim._clear
+            s, clear = env.state, clear + env.sim._clear[0]
             rows.append(
                 np.concatenate([[reward], s.pose[0], s.cells[0], s.radar[0], s.movers.ravel()])
             )
@@ -334,6 +334,7 @@ def _one_robot_run(maze: str, observation: str, cells: str, one_path: bool, pert
         ("dynamic", "cells", "spine", None),
         ("random@3:movers=2", "radar", "spine", None),
         ("smaze", "cells", "geometry", None),
+        ("smaze", "cells", "rays", None),
         ("random@2:movers=1", "cells", "paper", None),
         ("dynamic", "cells", "spine", "default,delay=0:2,mover_speed=1:2"),
         ("random@3:movers=2", "radar", "spine", "default"),
@@ -375,7 +376,7 @@ def _tail_run(maze: str, one_path: bool) -> tuple[np.ndarray, int, int]:
         a = np.vstack([rng.uniform(-1, 1, (4, 2)), follower.activate(s.cells[4])])
         if (~s.done).sum() == 1:
             lone += 1
-            clear += bool(sim._clear_all[np.flatnonzero(~s.done)[0]])
+            clear += bool(sim._clear[np.flatnonzero(~s.done)[0]])
         s = sim.step(a)
         rows.append(np.concatenate([s.pose.ravel(), s.cells.ravel(), s.radar.ravel()]))
         rows[-1] = np.concatenate([rows[-1], s.path_length, s.collided, s.arrived])
@@ -383,8 +384,10 @@ def _tail_run(maze: str, one_path: bool) -> tuple[np.ndarray, int, int]:
     return np.array(rows), lone, clear
 
 
-@pytest.mark.parametrize("maze", ["random@3:movers=2", "dynamic", "smaze"])
-def test_the_last_running_robot_steps_as_rollout_bit_for_bit(maze: str) -> None:
+@pytest.mark.parametrize(
+    ("maze", "near_walls"), [("random@3:movers=2", True), ("dynamic", True), ("smaze", False)]
+)
+def test_the_last_running_robot_steps_as_rollout_bit_for_bit(maze: str, near_walls: bool) -> None:
     """With one robot left among several (a chunk's tail in evolution) the simulator steps it
     as the one-robot path does: every number equals stepping it through ``rollout``."""
     fast, lone, clear = _tail_run(maze, True)
@@ -392,7 +395,8 @@ def test_the_last_running_robot_steps_as_rollout_bit_for_bit(maze: str) -> None:
     assert lone == lone_g and lone > 0
     assert fast.shape == general.shape
     assert (fast.view(np.uint64) == general.view(np.uint64)).all()
-    assert 0 < clear <= lone  # the one-call way ran (and, in most mazes, the loop)
+    assert 0 < clear <= lone  # the one-call way ran
+    assert (clear < lone) == near_walls  # and the substep loop where the robot came near a wall
 
 
 def test_one_robot_divergence_is_reported() -> None:
