@@ -29,11 +29,12 @@ import mujoco
 import neat
 import numpy as np
 
-from neatnc_mj import __version__, algorithms, novelty
+from neatnc_mj import __version__, algorithms, handoff, novelty
 from neatnc_mj.border import DEFAULT_CELLS, check_sensing
 from neatnc_mj.episode import EpisodeResult, evaluate, with_perturb_seed
 from neatnc_mj.errors import NeatncError
 from neatnc_mj.fitness import FITNESSES
+from neatnc_mj.handoff import TaskTime
 from neatnc_mj.io import (
     UntrustedFile,
     folder_lock,
@@ -172,23 +173,22 @@ def evaluate_genomes(
     return evaluate_nets(maze, algo, [make_net(g, cfg) for g in genomes], phases, record, options)
 
 
-def _eval_task(args: tuple) -> tuple[EpisodeResult, TaskTime]:
+def _nets_of(algo: str, config_path: str, genomes: Sequence[Any]) -> tuple[list[Any], str]:
+    """A worker's networks of ``genomes`` and their observation (``handoff.NetsOf``)."""
+    cfg = _worker_config(algo, config_path)
+    return [make_net(g, cfg) for g in genomes], ALGOS[algo].observation
+
+
+def _eval_task(args: tuple) -> tuple[list[handoff.Piece], TaskTime]:
+    """One chunk of a batch: in a local pool's worker with work sharing (``handoff``), else
+    (in-process, on Ray) on its own."""
+    task, maze, algo, config_path, genomes, phases, record, options = args
+    if handoff.current() is not None and not record and not options.get("perturb"):
+        return handoff.work(task, maze, algo, config_path, genomes, phases, options, _nets_of)
     t0 = time.perf_counter()
-    r = evaluate_genomes(*args)
-    return r, TaskTime(os.getpid(), t0, time.perf_counter(), len(args[3]), r.agent_steps)
-
-
-@dataclass(frozen=True)
-class TaskTime:
-    """When a worker evaluated one chunk (``time.perf_counter``, the same clock in every
-    process of one machine), how many genomes and agent-steps it held: the profile of a
-    generation's evaluation (``Progress.timing``, ``scripts/bench_evolve.py``)."""
-
-    pid: int
-    start: float
-    end: float
-    genomes: int
-    agent_steps: int
+    r = evaluate_genomes(maze, algo, config_path, genomes, phases, record, options)
+    t = TaskTime(os.getpid(), t0, time.perf_counter(), len(genomes), r.agent_steps)
+    return [(task, np.arange(len(genomes)), r)], t
 
 
 @dataclass(frozen=True)
@@ -231,6 +231,12 @@ def _take(r: EpisodeResult, order: np.ndarray) -> EpisodeResult:
         end=None if r.end is None else r.end[order],
         passed=None if r.passed is None else r.passed[order],
     )
+
+
+def _worker_init(coord: handoff.Coordination) -> None:
+    """A local pool worker's start: its signals, and the pool's work sharing."""
+    _worker_signals()
+    handoff.attach(coord)
 
 
 def _worker_signals() -> None:
@@ -282,7 +288,7 @@ class Evaluator:
         self.timeline: list[EvalTime] = []
         """Every ``many`` call's times since the list was last cleared (the run clears it at
         each generation's start)."""
-        self._pool = self._ray = None
+        self._pool = self._ray = self._coord = None
         if backend == "ray":
             from neatnc_mj.raysetup import ray_session
 
@@ -292,7 +298,9 @@ class Evaluator:
             self._ray = (ray, ray.remote(num_cpus=1)(_eval_task))
             random.setstate(state)
         elif workers > 1:
-            self._pool = mp.get_context(WORKER_START).Pool(workers, initializer=_worker_signals)
+            ctx = mp.get_context(WORKER_START)
+            self._coord = handoff.Coordination(ctx)
+            self._pool = ctx.Pool(workers, initializer=_worker_init, initargs=(self._coord,))
 
     def __call__(
         self, genomes: Sequence[Any], phases: np.ndarray, maze: Maze | None = None
@@ -320,6 +328,7 @@ class Evaluator:
             for maze, opts in [(ep[0], self._options(ep))]
             for c in chunks
         ]
+        tasks = [(k, *t) for k, t in enumerate(tasks)]
         t0 = time.perf_counter()
         if self._ray is not None:
             ray, remote = self._ray
@@ -329,8 +338,9 @@ class Evaluator:
         elif self._pool is None:
             timed = [_eval_task(t) for t in tasks]
         else:
+            self._coord.start(len(tasks))
             timed = self._pool.map(_eval_task, tasks, chunksize=1)
-        done = [r for r, _ in timed]
+        done = handoff.assemble([p for pieces, _ in timed for p in pieces], len(tasks))
         self.timeline.append(EvalTime(t0, time.perf_counter(), tuple(t for _, t in timed)))
         k = len(chunks)
         return [_take(merge(done[i : i + k]), order) for i in range(0, len(done), k)]

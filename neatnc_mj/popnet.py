@@ -116,6 +116,7 @@ class PopulationNet:
         inputs, outputs = [], []
         waves: list[list[tuple]] = []
         stale: list[tuple[int, int, int]] = []  # (wave, node, link) read from the snapshot
+        own: list[list[int]] = []  # each network's slots, in the order they were made
         for net in nets:
             recurrent = type(net) is RecurrentNetwork
             now = net.values[net.active] if recurrent else net.values
@@ -127,6 +128,7 @@ class PopulationNet:
                 if k not in slot:
                     slot[k] = len(values)
                     values.append(now.get(k, 0.0))
+            own.append(list(slot.values()))
             inputs.append([slot[k] for k in net.input_nodes])
             outputs.append([slot[k] for k in net.output_nodes])
             if recurrent:  # one wave: every node reads the previous step's values
@@ -158,6 +160,8 @@ class PopulationNet:
         self.values = np.array(values, dtype=np.float64)
         self.inputs = np.array(inputs, dtype=np.intp)
         self.outputs = np.array(outputs, dtype=np.intp)
+        self._own = [np.array(o, dtype=np.intp) for o in own]
+        """Each network's slots: its whole state (``export``, ``load``)."""
         self._snapshot = bool(stale)
         for d, j, li in stale:  # slot s of the snapshot is at size + s of [values, snapshot]
             s, a, g, b, r, links = waves[d][j]
@@ -168,6 +172,17 @@ class PopulationNet:
         self._flat = _flatten(self.waves)
         """The waves as flat arrays for ``kernels.population_step``, or None where a node uses
         a function the kernel does not hold (then the numpy waves run)."""
+
+    def export(self, j: int) -> np.ndarray:
+        """Network ``j``'s state between two steps: a ``PopulationNet`` made of the same
+        network (anywhere in its list) that ``load``s it goes on bit for bit as this one."""
+        return self.values[self._own[j]].copy()
+
+    def load(self, j: int, state: np.ndarray) -> None:
+        """Give network ``j`` a state ``export`` took from the same network."""
+        if len(state) != len(self._own[j]):
+            raise ValueError(f"a state of {len(state)} values for a network of {len(self._own[j])}")
+        self.values[self._own[j]] = state
 
     def activate(self, obs: np.ndarray) -> np.ndarray:
         """(n, outputs): one step of every network; ``obs`` (n, inputs)."""

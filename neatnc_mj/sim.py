@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -281,6 +282,18 @@ class Simulator:
         self._no_spine = (np.zeros((0, 4)), np.zeros(4))
         self._no_idx, self._no_prev = np.zeros(0, dtype=np.intp), np.zeros((0, 2))
         self._no_radar = np.zeros(0)
+        k, nm = self.substeps, len(self._mv)
+        self._glide_ph, self._glide_s = np.empty((k, nm)), np.empty((k, nm))
+        self._mocap_flat = self._mocap_buf.reshape(k, -1)
+        """``_mocap_buf`` as the substeps' rows of the rollout's mocap controls (a view)."""
+        self._sense_bufs: dict[int, tuple[np.ndarray, ...]] = {}
+        """The n-agent sensing's output buffers, by the number of agents sensed."""
+        self._each: tuple[np.ndarray | None, int, np.ndarray | None] = (None, 0, None)
+        """The shared movers' centres last broadcast to every sensed agent, and the view."""
+        self._casts = tuple(
+            c for c in (self.radar if self._want_radar else None, self._fan) if c is not None
+        )
+        """What the n-agent sensing casts rays for: the radar, the ``rays`` model's fan."""
         d = self._threads[0]
         self._v_ctrl, self._v_warm = d.ctrl, d.qacc_warmstart
         self._v_sens, self._v_mocap = d.sensordata, d.mocap_pos
@@ -342,6 +355,8 @@ class Simulator:
         mv = self._mv
         out = np.empty((*p.shape, 2))
         if not len(mv):
+            if shared:
+                self._mover_xy = (self._phase, out.copy())
             return out
         out[..., 0], out[..., 1] = mover_centres(mv[:, 0], mv[:, 1], mv[:, 3], mv[:, 4], p)
         for k, xy in self._pins.items():
@@ -349,6 +364,23 @@ class Simulator:
         if shared:  # the same phases give the same centres until they move on
             self._mover_xy = (self._phase, out.copy())
         return out
+
+    def _glide(self) -> None:
+        """The shared movers' centres at each substep of the coming step into ``_mocap_buf``:
+        ``mover_positions(phase + frac * speed)``, the same operations into kept buffers."""
+        if self._pins:
+            ph = self._phase[None, :] + self._frac[:, None] * self._mv[None, :, 5]
+            self._mocap_buf[:, :, :2] = self.mover_positions(ph)
+            return
+        mv, ph, s, buf = self._mv, self._glide_ph, self._glide_s, self._mocap_buf
+        np.multiply(self._frac[:, None], mv[None, :, 5], out=ph)
+        np.add(self._phase[None, :], ph, out=ph)
+        np.sin(ph, out=s)  # mover_centres: cx + sin(phase) range_x, cy + cos(phase) range_y
+        np.multiply(s, mv[:, 3], out=s)
+        np.add(mv[:, 0], s, out=buf[:, :, 0])
+        np.cos(ph, out=s)
+        np.multiply(s, mv[:, 4], out=s)
+        np.add(mv[:, 1], s, out=buf[:, :, 1])
 
     def pin_mover(self, k: int, xy: np.ndarray | None) -> None:
         """Hold mover ``k`` at ``xy`` (m) for physics and sensing from the next step on, instead
@@ -450,9 +482,8 @@ class Simulator:
             ctrl = self._ctrl[:r]
             # movers glide along their formula during the step and end exactly on it
             if nm and self._own is None:
-                ph = self._phase[None, :] + self._frac[:, None] * self._mv[None, :, 5]
-                self._mocap_buf[:, :, :2] = self.mover_positions(ph)
-                ctrl[:, :, 2:] = self._mocap_buf.reshape(k, -1)
+                self._glide()
+                ctrl[:, :, 2:] = self._mocap_flat
             elif nm:
                 sp = self._mv[:, 5] if self._own_speed is None else self._own_speed[running, None]
                 ph = self._own[running, None, :] + self._frac[None, :, None] * sp
@@ -572,8 +603,7 @@ class Simulator:
             mujoco.mj_step(m, d, nstep=k)
         else:
             if nm:
-                ph = self._phase[None, :] + self._frac[:, None] * self._mv[None, :, 5]
-                self._mocap_buf[:, :, :2] = self.mover_positions(ph)
+                self._glide()
             sensed, hit, mocap = self._v_sens, self._hit_adr, self._v_mocap
             for j in range(k):
                 if nm:
@@ -696,6 +726,46 @@ class Simulator:
         self._sense(idx, np.zeros(len(idx), dtype=bool))
         return self.state()
 
+    _AGENT_ARRAYS = (
+        "_state", "_pose", "_speed", "_path", "_collided", "_arrived", "_cells", "_radar",
+        "_kin_v", "_points", "_clear",
+    )  # fmt: skip
+    """Everything a simulator holds per agent (with ``_own``'s rows once agents have their
+    own movers): what ``export_agents`` copies."""
+
+    def export_agents(self, idx: np.ndarray) -> dict[str, Any]:
+        """Agents ``idx`` mid-episode, as plain arrays: a simulator of ``len(idx)`` agents of
+        the same maze and options goes on with them bit for bit (``import_agents``), as this
+        one would have (evolution hands a slower worker's running agents to an idle one)."""
+        if self._perturber is not None or self._pins:
+            raise ValueError("a perturbed simulator or one with pinned movers cannot export agents")
+        idx = np.asarray(idx, dtype=np.intp)
+        out: dict[str, Any] = {k: getattr(self, k)[idx].copy() for k in self._AGENT_ARRAYS}
+        out.update(t=self.t, phase=self._phase.copy(), n_agents=self.n_agents)
+        out["own"] = None if self._own is None else self._own[idx].copy()
+        return out
+
+    def import_agents(self, agents: dict[str, Any]) -> State:
+        """Go on with agents another simulator exported (``export_agents``): this simulator's
+        agents become them, its time and movers theirs."""
+        if self._perturber is not None or self._pins:
+            raise ValueError("a perturbed simulator or one with pinned movers cannot import agents")
+        n = len(agents["_state"])
+        if n != self.n_agents:
+            raise ValueError(f"{n} exported agents for a simulator of {self.n_agents}")
+        for k in self._AGENT_ARRAYS:
+            getattr(self, k)[:] = agents[k]
+        self.t = int(agents["t"])
+        self._phase = np.array(agents["phase"], dtype=np.float64)
+        own = agents["own"]
+        self._own = None if own is None else np.array(own, dtype=np.float64)
+        if own is not None and self._mocap_own is None:
+            nm = len(self._phase)
+            self._mocap_own = np.full((n, self.substeps, nm, 3), MOVER_HEIGHT / 2)
+        self._mover_xy = (None, None)
+        self._synced = False
+        return self.state()
+
     def place(self, i: int, x: float, y: float, heading: float) -> State:
         """Put agent ``i`` at ``(x, y)`` facing ``heading`` (rad) and sense again (for tests).
 
@@ -738,10 +808,22 @@ class Simulator:
             self._sense_one(int(idx[0]), bool(known_hit[0]))
             return
         n, own = len(idx), self._own is not None
-        movers = self.mover_positions(self._own[idx] if own else None)
-        each = movers if own else np.broadcast_to(movers, (n, *movers.shape))
-        poses, atan_args, speed = np.empty((n, 3)), np.empty((2, 2 * n)), np.empty(n)
-        near, clear = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+        if own:
+            movers = each = self.mover_positions(self._own[idx])
+        else:
+            self.mover_positions()  # (keeps the current phases' centres: read, never written)
+            movers = self._mover_xy[1]
+            last, ln, each = self._each
+            if last is not movers or ln != n:
+                each = np.broadcast_to(movers, (n, *movers.shape))
+                self._each = (movers, n, each)
+        bufs = self._sense_bufs.get(n)
+        if bufs is None:
+            bufs = self._sense_bufs[n] = (
+                np.empty((n, 3)), np.empty((2, 2 * n)), np.empty(n),
+                np.empty(n, dtype=bool), np.empty(n, dtype=bool),
+            )  # fmt: skip
+        poses, atan_args, speed, near, clear = bufs
         kernels.sense_poses(
             self._state, idx, self._qpos, self._qvel, self._goal, self._walls, each,
             self._mv_r, _REACH, self._reach_r, self._far,
@@ -753,9 +835,10 @@ class Simulator:
         self._pose[idx] = poses
         self._speed[idx] = speed
         m, d, hit = self.model, self._scratch, self._hit_adr
-        if len(self._mv):
-            d.mocap_pos[:, 2] = MOVER_HEIGHT / 2
-        for j in np.flatnonzero(~known_hit & near):
+        casts = self._casts
+        if len(self._mv) and (casts or near.any()):
+            self._scratch_views["mocap_pos"][:, 2] = MOVER_HEIGHT / 2
+        for j in np.flatnonzero(near & ~known_hit) if near.any() else ():
             # a touch that began in the step's last substep shows only in the final state
             if len(self._mv):
                 d.mocap_pos[:, :2] = movers[j] if own else movers
@@ -765,7 +848,6 @@ class Simulator:
             mujoco.mj_sensorPos(m, d)  # the contact sensor
             if d.sensordata[hit] > 0:
                 self._collided[idx[j]] = True
-        casts = [c for c in (self.radar if self._want_radar else None, fan) if c is not None]
         if casts:
             # the rays see walls and movers only, never the robot: only the movers need placing
             rays = [(c, *c.prepare(poses)) for c in casts]

@@ -91,8 +91,8 @@ def losses(one: list[GenerationTime], many: list[GenerationTime], n: int) -> dic
         busy = []
         for e in evals:
             per: dict[int, float] = {}
-            for t in e.tasks:
-                per[t.pid] = per.get(t.pid, 0.0) + t.end - t.start
+            for t in e.tasks:  # a worker waiting for a handed-on part is not busy
+                per[t.pid] = per.get(t.pid, 0.0) + t.end - t.start - t.idle
             busy.append([*per.values(), *[0.0] * (n - len(per))])
         return total, waits, busy
 
@@ -114,9 +114,11 @@ def generation_profile(gen: GenerationTime) -> list[str]:
         lines.append(f"  evaluation {k}: main process waits {e.end - e.start:.2f} s")
         for t in sorted(e.tasks, key=lambda t: (t.pid, t.start)):
             lines.append(
-                f"    worker {t.pid}: starts +{t.start - e.start:.3f} s, busy {t.end - t.start:.2f}"
-                f" s, {t.genomes} genomes, {t.agent_steps:,} agent-steps, ends "
-                f"{e.end - t.end:.3f} s before the main process has the results"
+                f"    worker {t.pid}: starts +{t.start - e.start:.3f} s, busy "
+                f"{t.end - t.start - t.idle:.2f} s, {t.genomes} genomes, {t.agent_steps:,} "
+                f"agent-steps stepped, handed on {t.handed} running agents, took {t.taken} "
+                f"(waiting {t.idle:.3f} s), ends {e.end - t.end:.3f} s before the main process "
+                "has the results"
             )
     lines.append(
         f"  outside the evaluations (breeding, speciation, checkpoint): "
