@@ -61,6 +61,25 @@ class EpisodeResult:
     """(n, cells) bool: the arena cells (``novelty.cell_index``) each agent passed, with
     ``passed_cells``; None otherwise."""
 
+    def take(self, idx: np.ndarray) -> EpisodeResult:
+        """Agents ``idx``, in that order, with their agent-steps (no traces); itself where
+        ``idx`` is every agent in order."""
+        idx = np.asarray(idx, dtype=np.intp)
+        if len(idx) == len(self.steps) and (idx == np.arange(len(idx))).all():
+            return self
+        steps = self.steps[idx]
+        return EpisodeResult(
+            fitness=self.fitness[idx],
+            terms={k: v[idx] for k, v in self.terms.items()},
+            path_length=self.path_length[idx],
+            arrived=self.arrived[idx],
+            collided=self.collided[idx],
+            steps=steps,
+            agent_steps=int(steps.sum()),
+            end=None if self.end is None else self.end[idx],
+            passed=None if self.passed is None else self.passed[idx],
+        )
+
     def summary(self, i: int) -> dict[str, Any]:
         """Metrics of agent ``i`` as plain numbers."""
         return {
@@ -71,6 +90,22 @@ class EpisodeResult:
             "steps": int(self.steps[i]),
             "terms": {k: float(v[i]) for k, v in self.terms.items()},
         }
+
+
+def concat(parts: Sequence[EpisodeResult]) -> EpisodeResult:
+    """The agents of several results one after the other (chunks of a population)."""
+    cat = np.concatenate
+    return EpisodeResult(
+        fitness=cat([p.fitness for p in parts]),
+        terms={k: cat([p.terms[k] for p in parts]) for k in parts[0].terms},
+        path_length=cat([p.path_length for p in parts]),
+        arrived=cat([p.arrived for p in parts]),
+        collided=cat([p.collided for p in parts]),
+        steps=cat([p.steps for p in parts]),
+        agent_steps=sum(p.agent_steps for p in parts),
+        end=cat([p.end for p in parts]) if parts[0].end is not None else None,
+        passed=cat([p.passed for p in parts]) if parts[0].passed is not None else None,
+    )
 
 
 def run_episode(

@@ -31,7 +31,7 @@ import numpy as np
 
 from neatnc_mj import __version__, algorithms, handoff, novelty
 from neatnc_mj.border import DEFAULT_CELLS, check_sensing
-from neatnc_mj.episode import EpisodeResult, evaluate, with_perturb_seed
+from neatnc_mj.episode import EpisodeResult, concat, evaluate, with_perturb_seed
 from neatnc_mj.errors import NeatncError
 from neatnc_mj.fitness import FITNESSES
 from neatnc_mj.handoff import TaskTime
@@ -200,39 +200,6 @@ class EvalTime:
     tasks: tuple[TaskTime, ...]
 
 
-def merge(parts: Sequence[EpisodeResult]) -> EpisodeResult:
-    """Concatenate the results of consecutive chunks of a population."""
-    cat = np.concatenate
-    return EpisodeResult(
-        fitness=cat([p.fitness for p in parts]),
-        terms={k: cat([p.terms[k] for p in parts]) for k in parts[0].terms},
-        path_length=cat([p.path_length for p in parts]),
-        arrived=cat([p.arrived for p in parts]),
-        collided=cat([p.collided for p in parts]),
-        steps=cat([p.steps for p in parts]),
-        agent_steps=sum(p.agent_steps for p in parts),
-        end=cat([p.end for p in parts]) if parts[0].end is not None else None,
-        passed=cat([p.passed for p in parts]) if parts[0].passed is not None else None,
-    )
-
-
-def _take(r: EpisodeResult, order: np.ndarray) -> EpisodeResult:
-    """``r``'s agents in ``order`` (the genomes' order after a round-robin split)."""
-    if (order == np.arange(len(order))).all():
-        return r
-    return EpisodeResult(
-        fitness=r.fitness[order],
-        terms={k: v[order] for k, v in r.terms.items()},
-        path_length=r.path_length[order],
-        arrived=r.arrived[order],
-        collided=r.collided[order],
-        steps=r.steps[order],
-        agent_steps=r.agent_steps,
-        end=None if r.end is None else r.end[order],
-        passed=None if r.passed is None else r.passed[order],
-    )
-
-
 def _worker_init(coord: handoff.Coordination) -> None:
     """A local pool worker's start: its signals, and the pool's work sharing."""
     _worker_signals()
@@ -253,8 +220,9 @@ CHUNKS_PER_WORKER = 1
 """How many chunks of a generation each of several workers gets (``scripts/bench_evolve.py
 --chunks-per-worker`` measures the choice): more chunks wait less for the slowest at the
 generation's end, but each chunk pays the per-step cost of a simulator for its longest episode.
-Measured here (S maze, paper budget, two workers): 1 chunk a worker 94% of twice one worker, 2
-chunks 82%, 4 chunks 71%."""
+Measured here (S maze, paper budget, two workers, before running robots were handed on): 1
+chunk a worker 94% of twice one worker, 2 chunks 82%, 4 chunks 71%. The wait at the end is now
+the work sharing's (``handoff``): a worker out of chunks takes half of a slower one's robots."""
 WORKER_START = "fork" if sys.platform == "linux" else "spawn"
 """How the local workers start. Forked, they begin at once with everything the run has loaded
 (spawned, each imports the package, MuJoCo and numba's kernels again: 0.6-0.9 s, a tenth of a
@@ -343,7 +311,7 @@ class Evaluator:
         done = handoff.assemble([p for pieces, _ in timed for p in pieces], len(tasks))
         self.timeline.append(EvalTime(t0, time.perf_counter(), tuple(t for _, t in timed)))
         k = len(chunks)
-        return [_take(merge(done[i : i + k]), order) for i in range(0, len(done), k)]
+        return [concat(done[i : i + k]).take(order) for i in range(0, len(done), k)]
 
     def _options(self, episode: tuple) -> dict[str, Any]:
         """The episode options of one (maze, phases[, perturb_seed]) episode."""

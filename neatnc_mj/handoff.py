@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from neatnc_mj.episode import Episode, EpisodeResult
+from neatnc_mj.episode import Episode, EpisodeResult, concat
 from neatnc_mj.maze import Maze
 from neatnc_mj.sim import Simulator
 
@@ -101,22 +101,6 @@ class _Part:
     config_path: str
     genomes: list[Any]
     options: dict[str, Any]
-
-
-def _rows(r: EpisodeResult, keep: np.ndarray) -> EpisodeResult:
-    """Agents ``keep`` of ``r`` (their agent-steps with them)."""
-    steps = r.steps[keep]
-    return EpisodeResult(
-        fitness=r.fitness[keep],
-        terms={k: v[keep] for k, v in r.terms.items()},
-        path_length=r.path_length[keep],
-        arrived=r.arrived[keep],
-        collided=r.collided[keep],
-        steps=steps,
-        agent_steps=int(steps.sum()),
-        end=None if r.end is None else r.end[keep],
-        passed=None if r.passed is None else r.passed[keep],
-    )
 
 
 def work(
@@ -214,19 +198,17 @@ def _run(
         r = ep.run(offer if ep.can_export else None)
         stats["steps"] += ep.simulated
     keep = np.flatnonzero(~ep.left)
-    return part.task, part.origin[keep], _rows(r, keep)
+    return part.task, part.origin[keep], r.take(keep)
 
 
 def assemble(pieces: Sequence[Piece], tasks: int) -> list[EpisodeResult]:
     """Each task's result, its agents in their chunk's order, from the pieces wherever they
     ended (every agent of every task in exactly one piece)."""
-    from neatnc_mj.evolve import _take, merge  # the evaluator's own row operations
-
     out = []
     for k in range(tasks):
         mine = [(pos, r) for t, pos, r in pieces if t == k]
         pos = np.concatenate([p for p, _ in mine])
         if not (np.sort(pos) == np.arange(len(pos))).all():
             raise RuntimeError(f"task {k}'s agents came back incomplete or twice: {pos.tolist()}")
-        out.append(_take(merge([r for _, r in mine]), np.argsort(pos, kind="stable")))
+        out.append(concat([r for _, r in mine]).take(np.argsort(pos, kind="stable")))
     return out

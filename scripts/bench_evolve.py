@@ -17,7 +17,9 @@ speciation, checkpoints) while the workers wait, the wait at each generation's b
 slower worker (imbalance), sending genomes and results (transfer), and the workers' busy time
 above their share of one worker's (contention: the machine's own, which the ceiling measures, and
 the cost of two simulators stepping half the population each instead of one all of it); with a
-per-worker profile of the run's longest generation:
+per-worker profile of the run's longest generation (with the running robots each worker handed
+on to one that had finished its chunk, or took, ``neatnc_mj/handoff.py``; its wait for them is
+not busy time):
 
     python scripts/bench_evolve.py [--maze smaze] [--algo neat-nc] [--workers 2] [--repeats 3]
 """

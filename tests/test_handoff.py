@@ -107,3 +107,35 @@ def test_only_running_agents_of_an_untraced_episode_leave() -> None:
     assert not traced.can_export
     with pytest.raises(ValueError, match="untraced"):
         traced.export(np.array([0]))
+
+
+def test_an_idle_worker_takes_running_robots_and_every_result_stays() -> None:
+    """Two workers, one given robots that crash at once and one robots that drive the whole
+    episode: the first takes half of the second's running robots (and the second, later, some
+    back), and every genome's result is the one-worker result bit for bit."""
+    from importlib import resources
+
+    from neatnc_mj.evolve import Evaluator
+
+    _, genomes = evolved("neat-nc", 3, ["tanh", "relu", "sigmoid"], ["sum", "product"])
+    path = str(resources.files("neatnc_mj") / "configs" / "neat-nc.ini")
+    maze = resolve_maze("zigzag")
+    phases = reset_phases(maze, 1)
+    serial = Evaluator(maze, "neat-nc", path)(genomes, phases)
+    by_length = np.argsort(serial.steps, kind="stable")
+    short, long = by_length[:10], by_length[-10:]
+    assert serial.steps[long].min() > 20 * serial.steps[short].max()  # the test's premise
+    order = np.ravel(np.column_stack([short, long]))  # round robin: worker 0 short, 1 long
+    ev = Evaluator(maze, "neat-nc", path, workers=2)
+    try:
+        got = ev([genomes[i] for i in order], phases)
+    finally:
+        ev.close(wait=True)
+    want = rows(serial, order)
+    mine = rows(got, np.arange(len(order)))
+    for k in want:
+        assert mine[k].tobytes() == want[k].tobytes(), k
+    assert got.agent_steps == int(serial.steps[order].sum())
+    (batch,) = ev.timeline
+    assert sum(t.handed for t in batch.tasks) == sum(t.taken for t in batch.tasks) > 0
+    assert sum(t.agent_steps for t in batch.tasks) == got.agent_steps  # each step stepped once
