@@ -16,7 +16,9 @@ One option, ``cells``, names the model everywhere (``Simulator``, the Gymnasium 
 Options separate the factors (``MODEL:key=value,...``): ``geometry:walls=spine,movers=shape``
 (walls seen from their centre line, movers by their whole disc), ``paper:spacing=0.02`` (denser
 points), ``rays:n=72``, ``spine:mover_value=0.5`` (a cell that only a mover occupies reads 0.5
-instead of 1, so a network can tell the mover from a wall; a study factor of issue 24). Every
+instead of 1, so a network can tell the mover from a wall), ``spine:ahead=1`` (each mover is
+also seen where it will be over the next second: a cue to its motion; both study factors of
+issue 24). Every
 model reads the obstacles from the compiled MuJoCo model (wall box geoms, mover cylinders on mocap
 bodies) and the movers' current positions.
 """
@@ -133,6 +135,10 @@ class Geometry(BorderModel):
     mover_value: float = 1.0
     """What a cell that only movers occupy reads (a wall's cell reads 1); below 1 needs the
     spines of both (``spine:mover_value=V``)."""
+    ahead: float = 0.0
+    """Seconds of the movers' coming way the cells show beside where they are: each mover is
+    also seen where its law puts it at each of the next ``ahead / 0.1 s`` control steps (a cue
+    to its motion in the same nine cells; needs ``movers=spine``: ``spine:ahead=S``)."""
     name: ClassVar[str] = "geometry"
 
     def bind(self, model: mujoco.MjModel, radius: float) -> None:
@@ -227,7 +233,8 @@ def _defaults(cls: type[BorderModel]) -> dict[str, object]:
 def _usage() -> str:
     return (
         "choose spine, geometry, paper or rays, with options as MODEL:key=value "
-        "(geometry:walls=shape|spine,movers=shape|spine; spine:mover_value=V; paper:spacing=M; "
+        "(geometry:walls=shape|spine,movers=shape|spine; spine:mover_value=V,ahead=S; "
+        "paper:spacing=M; "
         "rays:n=N)"
     )
 
@@ -265,6 +272,11 @@ def parse_cells(text: str) -> BorderModel:
         raise ValueError(
             f"mover_value needs the spines of walls and movers (spine:mover_value=V), got {text!r}"
         )
+    ahead = getattr(model, "ahead", 0.0)
+    if not 0.0 <= ahead <= 10.0 or abs(ahead * 10 - round(ahead * 10)) > 1e-9:
+        raise ValueError(f"ahead must be 0 to 10 s in steps of 0.1 s in cells {text!r}")
+    if ahead and model.movers != "spine":  # type: ignore[attr-defined]
+        raise ValueError(f"ahead needs the movers' spines (spine:ahead=S), got {text!r}")
     if getattr(model, "n", 1) < 1 or not getattr(model, "spacing", 1.0) > 0:
         raise ValueError(f"rays:n must be >= 1 and paper:spacing > 0 in cells {text!r}")
     return model

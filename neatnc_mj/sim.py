@@ -290,6 +290,9 @@ class Simulator:
         """The n-agent sensing's output buffers, by the number of agents sensed."""
         self._each: tuple[np.ndarray | None, int, np.ndarray | None] = (None, 0, None)
         """The shared movers' centres last broadcast to every sensed agent, and the view."""
+        ahead = getattr(self.border, "ahead", 0.0) if len(self._mv) else 0.0
+        self._ahead = np.arange(1.0, round(ahead / CONTROL_DT) + 1)
+        """The coming control steps whose mover positions the cells see too (``spine:ahead``)."""
         self._casts = tuple(
             c for c in (self.radar if self._want_radar else None, self._fan) if c is not None
         )
@@ -381,6 +384,23 @@ class Simulator:
         np.cos(ph, out=s)
         np.multiply(s, mv[:, 4], out=s)
         np.add(mv[:, 1], s, out=buf[:, :, 1])
+
+    def _seen_movers(self, movers: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
+        """The mover points the border cells see: ``movers``, the centres now ((nm, 2) shared,
+        or (n, nm, 2) for agents ``idx`` with their own phases), followed by each mover's
+        centre at each of the ``ahead`` model's coming control steps (its law at the phase
+        ``j`` steps on; a pinned mover stays pinned)."""
+        j = self._ahead
+        if not len(j):
+            return movers
+        if idx is None:
+            ph = self._phase[None, :] + j[:, None] * self._mv[None, :, 5]
+            return np.concatenate([movers, self.mover_positions(ph).reshape(-1, 2)])
+        sp = self._mv[:, 5] if self._own_speed is None else self._own_speed[idx]
+        ph = self._own[idx][:, None, :] + j[None, :, None] * np.asarray(sp).reshape(
+            -1, 1, sp.shape[-1]
+        )
+        return np.concatenate([movers, self.mover_positions(ph).reshape(len(idx), -1, 2)], 1)
 
     def pin_mover(self, k: int, xy: np.ndarray | None) -> None:
         """Hold mover ``k`` at ``xy`` (m) for physics and sensing from the next step on, instead
@@ -873,6 +893,9 @@ class Simulator:
         elif self._want_cells:
             spine = self._spine
             ends, grid = spine if spine is not None else self._no_spine
+            if len(self._ahead):  # the movers' coming way too
+                movers = self._seen_movers(movers, idx if own else None)
+                each = movers if own else np.broadcast_to(movers, (n, *movers.shape))
             cells = kernels.sense_cells(
                 poses, speed, self._goal, angles[n:], self.sensor_radius, V_MAX,
                 spine is not None, ends, each, grid,
@@ -925,6 +948,8 @@ class Simulator:
             spine = self._spine
             ends, grid = spine if spine is not None else self._no_spine
             self._one_angle[0] = goal_angle
+            if len(self._ahead):  # the movers' coming way too
+                movers = self._seen_movers(movers[0])[None]
             cells = kernels.sense_cells(
                 poses, speeds, self._goal, self._one_angle, self.sensor_radius, V_MAX,
                 spine is not None, ends, movers, grid,

@@ -346,3 +346,44 @@ def test_mover_value_marks_cells_only_a_mover_occupies() -> None:
 def test_bad_mover_values_get_one_line(bad: str) -> None:
     with pytest.raises(ValueError, match="mover_value"):
         parse_cells(bad)
+
+
+def test_ahead_shows_where_the_mover_will_be() -> None:
+    # a mover gliding right along y = 2 (x = 3 + sin(phase), 0.2 rad a step), now at its left
+    # end (x = 2, out of reach of the robot at (4.2, 2)); within the next second it comes to
+    # x = 3.42, 0.78 m behind the robot: spine:ahead=1 shows it there, the default model not
+    from test_sensors import sense
+
+    mv = Mover(cx=3.0, cy=2.0, radius=0.15, range_x=1.0, range_y=0.0, speed=0.2)
+    maze = arena(walls=[], movers=[mv])
+    ahead = Simulator(maze, 1, cells="spine:ahead=1", observe=("cells",))
+    plain = Simulator(maze, 1, observe=("cells",))
+    assert ahead.cells == "geometry:walls=spine,movers=spine,ahead=1.0"
+    assert parse_cells(ahead.cells).spec() == ahead.cells
+    now = -math.pi / 2
+    a = sense(ahead, 4.2, 2.0, 0.0, phase=[now])
+    p = sense(plain, 4.2, 2.0, 0.0, phase=[now])
+    assert not p.cells[0, cells.BORDER].any()
+    assert a.cells[0, cells.BORDER].any()
+    # exactly the cells of the mover's centres now and at each of the next 10 steps
+    j = np.arange(11)
+    pts = np.stack([3.0 + np.sin(now + 0.2 * j), 2.0 + np.cos(now + 0.2 * j) * 0.0], -1)
+    want = plain.border.border(a.pose[:1], pts[None])
+    np.testing.assert_array_equal(a.cells[0, cells.BORDER], want[0])
+    np.testing.assert_array_equal(a.cells[0, 9:], p.cells[0, 9:])  # the other cells as before
+    # agents with their own phases (the vector envs) see the same as with shared ones
+    two = Simulator(maze, 2, cells="spine:ahead=1", observe=("cells",))
+    two.reset(phases=[now])
+    two.reset_agents([0, 1], [[now], [now]])
+    shared = Simulator(maze, 2, cells="spine:ahead=1", observe=("cells",))
+    shared.reset(phases=[now])
+    for s in (two, shared):
+        s.place(0, 4.2, 2.0, 0.0)
+    assert two._own is not None and shared._own is None
+    np.testing.assert_array_equal(two.state().cells, shared.state().cells)
+
+
+@pytest.mark.parametrize("bad", ["spine:ahead=-1", "spine:ahead=0.15", "geometry:ahead=1"])
+def test_bad_ahead_gets_one_line(bad: str) -> None:
+    with pytest.raises(ValueError, match="ahead"):
+        parse_cells(bad)

@@ -332,6 +332,7 @@ def _one_robot_run(maze: str, observation: str, cells: str, one_path: bool, pert
     ("maze", "observation", "cells", "perturb"),
     [
         ("dynamic", "cells", "spine", None),
+        ("dynamic", "cells", "spine:ahead=1", None),
         ("random@3:movers=2", "radar", "spine", None),
         ("smaze", "cells", "geometry", None),
         ("smaze", "cells", "rays", None),

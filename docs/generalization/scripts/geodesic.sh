@@ -7,9 +7,10 @@
 # in 30 small mazes (2 x 2 cells, one mover each: --curriculum-mazes
 # random:30@2000:cols=2:rows=2:movers=1) and the rest in the 30 training mazes, NOV=1 breeds for
 # novelty (evolve --novelty; the fitness still picks the winner), MV=V shows the movers apart from
-# the walls in the border cells (--cells spine:mover_value=V: a cell only a mover occupies reads V).
-# The folder's name says which: neat-nc-geo[-kK][-pPOP][-gGENS][-v][-mN][-cG][-n][-mvV]-sS;
-# SEEDS= picks seeds.
+# the walls in the border cells (--cells spine:mover_value=V: a cell only a mover occupies reads V),
+# AHEAD=S shows each mover also where it will be over the next S seconds (--cells spine:ahead=S).
+# The folder's name says which: neat-nc-geo[-kK][-pPOP][-gGENS][-v][-mN][-cG][-n][-mvV][-aS]-sS;
+# SEEDS= picks seeds; NOMOVERS=1 also evaluates on the held-out mazes without their mover.
 # Resumable; one core per shell.
 cd "$(dirname "$0")/../../.." && { [ ! -f .venv/bin/activate ] || . .venv/bin/activate; }
 M=${M:-1}; TRAIN="random:30@0:movers=$M"; HELD="random:100@1000:movers=1"
@@ -19,7 +20,10 @@ EXTRA=(); [ -z "$VAL" ] || { TAG="$TAG-v"; EXTRA=(--validation-mazes "$VALSET");
 [ "$M" = 1 ] || TAG="$TAG-m$M"
 [ -z "$CUR" ] || { TAG="$TAG-c$CUR"; EXTRA+=(--curriculum-mazes "random:30@2000:cols=2:rows=2:movers=1" --curriculum-generations "$CUR"); }
 [ -z "$NOV" ] || { TAG="$TAG-n"; EXTRA+=(--novelty); }
-[ -z "$MV" ] || { TAG="$TAG-mv$MV"; EXTRA+=(--cells "spine:mover_value=$MV"); }
+CELLS=()
+[ -z "$MV" ] || { TAG="$TAG-mv$MV"; CELLS+=("mover_value=$MV"); }
+[ -z "$AHEAD" ] || { TAG="$TAG-a$AHEAD"; CELLS+=("ahead=$AHEAD"); }
+[ ${#CELLS[@]} = 0 ] || EXTRA+=(--cells "spine:$(IFS=,; echo "${CELLS[*]}")")
 for s in ${SEEDS:-0 1 2 3 4}; do
   d=runs/gen/neat-nc-geo$TAG-s$s
   [ -f $d/result.json ] || neatnc evolve --algo neat-nc --fitness geodesic --train-mazes "$TRAIN" \
@@ -27,4 +31,5 @@ for s in ${SEEDS:-0 1 2 3 4}; do
     || neatnc evolve --resume $d --workers 1 --quiet
   [ -f $d/eval-held.json ] || neatnc evaluate $d --mazes "$HELD" --phases 1 --out $d/eval-held.json --quiet
   [ -f $d/eval-paper.json ] || neatnc evaluate $d --mazes smaze,dynamic,zigzag --phases 3 --out $d/eval-paper.json --quiet
+  [ -z "$NOMOVERS" ] || [ -f $d/eval-held-nomovers.json ] || neatnc evaluate $d --mazes "${HELD%:movers=1}" --phases 1 --out $d/eval-held-nomovers.json --quiet
 done
