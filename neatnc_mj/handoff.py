@@ -72,8 +72,20 @@ class Coordination:
         self.queue = ctx.SimpleQueue()
 
     def start(self, tasks: int) -> None:
+        while not self.queue.empty():  # what a failed batch left
+            self.queue.get()
         with self.lock:
             self.counts[:] = [0, 0, 0, tasks]
+
+    def fail(self, promised: bool) -> None:
+        """A worker's chunk or part raised: nobody waits any more (the batch fails in the main
+        process), including a worker this one had promised a part (``promised``)."""
+        with self.lock:
+            self.counts[TASKS] = 1 << 30  # as if chunks were left: finishers return at once
+            waiting = self.counts[IDLE] + promised
+            self.counts[IDLE] = 0
+        for _ in range(waiting):
+            self.queue.put(None)
 
 
 _COORD: Coordination | None = None
@@ -123,8 +135,34 @@ def work(
     with c.lock:
         c.counts[STARTED] += 1
         c.counts[ACTIVE] += 1
+    stats = {"steps": 0, "handed": 0, "taken": 0, "promised": 0}
+    try:
+        pieces, idle = _work(
+            c, task, maze, algo, config_path, genomes, phases, options, nets_of, stats
+        )
+    except BaseException:
+        c.fail(bool(stats["promised"]))
+        raise
+    timing = TaskTime(
+        os.getpid(), t0, time.perf_counter(), len(genomes), stats["steps"], idle,
+        stats["handed"], stats["taken"],
+    )  # fmt: skip
+    return pieces, timing
+
+
+def _work(
+    c: Coordination,
+    task: int,
+    maze: Maze,
+    algo: str,
+    config_path: str,
+    genomes: Sequence[Any],
+    phases: np.ndarray,
+    options: dict[str, Any],
+    nets_of: NetsOf,
+    stats: dict[str, int],
+) -> tuple[list[Piece], float]:
     part = _Part(task, np.arange(len(genomes)), maze, algo, config_path, list(genomes), options)
-    stats = {"steps": 0, "handed": 0, "taken": 0}
     pieces = [_run(c, part, phases, None, nets_of, stats)]
     idle = 0.0
     while True:
@@ -146,11 +184,7 @@ def work(
         got, exported = msg  # the sender counted this worker active again
         stats["taken"] += len(got.origin)
         pieces.append(_run(c, got, None, exported, nets_of, stats))
-    timing = TaskTime(
-        os.getpid(), t0, time.perf_counter(), len(genomes), stats["steps"], idle,
-        stats["handed"], stats["taken"],
-    )  # fmt: skip
-    return pieces, timing
+    return pieces, idle
 
 
 def _run(
@@ -187,12 +221,14 @@ def _run(
                     return
                 counts[IDLE] -= 1
                 counts[ACTIVE] += 1  # for the worker that takes the part
+            stats["promised"] = 1
             give = running[1::2]
             taken = _Part(
                 part.task, part.origin[give], part.maze, part.algo, part.config_path,
                 [part.genomes[i] for i in give], part.options,
             )  # fmt: skip
             c.queue.put((taken, ep.export(give)))
+            stats["promised"] = 0
             stats["handed"] += len(give)
 
         r = ep.run(offer if ep.can_export else None)

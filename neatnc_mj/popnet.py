@@ -186,6 +186,8 @@ class PopulationNet:
 
     def activate(self, obs: np.ndarray) -> np.ndarray:
         """(n, outputs): one step of every network; ``obs`` (n, inputs)."""
+        if self._flat is not None:  # the compiled loop: no numpy arithmetic to warn
+            return self._activate(obs)
         with np.errstate(all="ignore"):  # overflow and inf * 0 as in Python floats
             return self._activate(obs)
 

@@ -139,3 +139,44 @@ def test_an_idle_worker_takes_running_robots_and_every_result_stays() -> None:
     (batch,) = ev.timeline
     assert sum(t.handed for t in batch.tasks) == sum(t.taken for t in batch.tasks) > 0
     assert sum(t.agent_steps for t in batch.tasks) == got.agent_steps  # each step stepped once
+
+
+def test_a_worker_that_fails_while_another_waits_fails_the_batch_at_once(monkeypatch) -> None:
+    """The worker with the long episodes hands robots to the other, then raises; the other
+    finishes them and would wait for more: the evaluation raises the error instead of waiting
+    for ever (an alarm guards the test)."""
+    import signal
+    from importlib import resources
+
+    from neatnc_mj.evolve import Evaluator
+    from neatnc_mj.sim import SimulationError
+
+    _, genomes = evolved("neat-nc", 3, ["tanh", "relu", "sigmoid"], ["sum", "product"])
+    path = str(resources.files("neatnc_mj") / "configs" / "neat-nc.ini")
+    maze = resolve_maze("zigzag")
+    phases = reset_phases(maze, 1)
+    lengths = Evaluator(maze, "neat-nc", path)(genomes, phases).steps
+    by_length = np.argsort(lengths, kind="stable")
+    order = np.ravel(np.column_stack([by_length[:10], by_length[-10:]]))
+    step = Simulator.step
+
+    def failing(self, actions):  # forked into the workers: the long chunk (10 robots, not the
+        if self.t == 300 and self.n_agents == 10:  # part it handed on) fails at step 300
+            raise SimulationError("a test's divergence")
+        return step(self, actions)
+
+    monkeypatch.setattr(Simulator, "step", failing)
+
+    def hung(signum: int, frame: object) -> None:
+        raise TimeoutError("the evaluation waited for ever")
+
+    alarm = signal.signal(signal.SIGALRM, hung)
+    signal.alarm(60)
+    ev = Evaluator(maze, "neat-nc", path, workers=2)
+    try:
+        with pytest.raises(SimulationError, match="a test's divergence"):
+            ev([genomes[i] for i in order], phases)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, alarm)
+        ev.close()
