@@ -137,9 +137,28 @@ def work(
         c.counts[ACTIVE] += 1
     stats = {"steps": 0, "handed": 0, "taken": 0, "promised": 0}
     try:
-        pieces, idle = _work(
-            c, task, maze, algo, config_path, genomes, phases, options, nets_of, stats
-        )
+        part = _Part(task, np.arange(len(genomes)), maze, algo, config_path, list(genomes), options)
+        pieces = [_run(c, part, phases, None, nets_of, stats)]
+        idle = 0.0
+        while True:
+            with c.lock:
+                c.counts[ACTIVE] -= 1
+                if c.counts[STARTED] < c.counts[TASKS]:
+                    break  # chunks are left to start: the pool gives this worker the next
+                if c.counts[ACTIVE] == 0:
+                    for _ in range(c.counts[IDLE]):
+                        c.queue.put(None)  # nothing runs any more: wake whoever waits
+                    c.counts[IDLE] = 0
+                    break
+                c.counts[IDLE] += 1
+            w = time.perf_counter()
+            msg = c.queue.get()
+            idle += time.perf_counter() - w
+            if msg is None:
+                break
+            got, exported = msg  # the sender counted this worker active again
+            stats["taken"] += len(got.origin)
+            pieces.append(_run(c, got, None, exported, nets_of, stats))
     except BaseException:
         c.fail(bool(stats["promised"]))
         raise
@@ -148,43 +167,6 @@ def work(
         stats["handed"], stats["taken"],
     )  # fmt: skip
     return pieces, timing
-
-
-def _work(
-    c: Coordination,
-    task: int,
-    maze: Maze,
-    algo: str,
-    config_path: str,
-    genomes: Sequence[Any],
-    phases: np.ndarray,
-    options: dict[str, Any],
-    nets_of: NetsOf,
-    stats: dict[str, int],
-) -> tuple[list[Piece], float]:
-    part = _Part(task, np.arange(len(genomes)), maze, algo, config_path, list(genomes), options)
-    pieces = [_run(c, part, phases, None, nets_of, stats)]
-    idle = 0.0
-    while True:
-        with c.lock:
-            c.counts[ACTIVE] -= 1
-            if c.counts[STARTED] < c.counts[TASKS]:
-                break  # chunks are left to start: the pool gives this worker the next
-            if c.counts[ACTIVE] == 0:
-                for _ in range(c.counts[IDLE]):
-                    c.queue.put(None)  # nothing runs any more: wake whoever waits
-                c.counts[IDLE] = 0
-                break
-            c.counts[IDLE] += 1
-        w = time.perf_counter()
-        msg = c.queue.get()
-        idle += time.perf_counter() - w
-        if msg is None:
-            break
-        got, exported = msg  # the sender counted this worker active again
-        stats["taken"] += len(got.origin)
-        pieces.append(_run(c, got, None, exported, nets_of, stats))
-    return pieces, idle
 
 
 def _run(
