@@ -23,7 +23,9 @@ def rows(r: EpisodeResult, idx: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
-def handed_on(maze_name: str, algo: str, fitness: str, steps: int, cuts: tuple[int, ...]):
+def handed_on(
+    maze_name: str, algo: str, fitness: str, steps: int, cuts: tuple[int, ...], motion: str
+):
     """The whole episode in one simulator, and the same episode with half the running agents
     handed on at each of ``cuts`` (the second from the first receiver, and so on)."""
     cfg, genomes = evolved(algo, 3, ["tanh", "relu", "sigmoid"], ["sum", "product"])
@@ -34,7 +36,7 @@ def handed_on(maze_name: str, algo: str, fitness: str, steps: int, cuts: tuple[i
     opts = {"max_steps": steps, "fitness": fitness, "passed_cells": True}
 
     def episode(idx: np.ndarray, exported=None) -> Episode:
-        sim = Simulator(maze, len(idx), observe=(obs,))
+        sim = Simulator(maze, len(idx), observe=(obs,), motion=motion)
         nets = [make_net(genomes[i], cfg) for i in idx]
         if exported is None:
             return Episode(sim, nets, obs, phases, **opts)
@@ -61,14 +63,15 @@ def handed_on(maze_name: str, algo: str, fitness: str, steps: int, cuts: tuple[i
 
 
 @pytest.mark.parametrize(
-    ("maze", "algo", "fitness", "steps", "cuts"),
+    ("maze", "algo", "fitness", "steps", "cuts", "motion"),
     [
-        ("dynamic", "neat-nc", "paper", 300, (25, 120)),  # movers, recurrent nets, two hand-ons
-        ("smaze", "neat", "geodesic", 200, (40,)),  # radar, feed-forward nets, geodesic fitness
+        ("dynamic", "neat-nc", "paper", 300, (25, 120), "physics"),  # movers, recurrent, twice
+        ("smaze", "neat", "geodesic", 200, (40,), "physics"),  # radar, feed-forward, geodesic
+        ("dynamic", "neat-nc", "paper", 200, (30,), "kinematic"),  # the paper's 2D motion
     ],
 )
-def test_agents_handed_on_go_on_bit_for_bit(maze, algo, fitness, steps, cuts) -> None:
-    whole, results, moved = handed_on(maze, algo, fitness, steps, cuts)
+def test_agents_handed_on_go_on_bit_for_bit(maze, algo, fitness, steps, cuts, motion) -> None:
+    whole, results, moved = handed_on(maze, algo, fitness, steps, cuts, motion)
     assert moved >= len(cuts)
     r_whole = whole.result()
     want = rows(r_whole, np.arange(len(r_whole.fitness)))
