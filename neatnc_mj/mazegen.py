@@ -8,7 +8,8 @@ the grid's longest path, facing its way out, and the goal at the centre of the c
 from it; the see zone is the goal's cell. Corridors are at least 1.0 m wide by construction (the
 grid is refused if a cell would leave less) and the goal is checked reachable by the robot's
 footprint (a 2 cm occupancy grid of the walls grown by the body radius). ``movers`` cylinders
-glide to and fro inside cells that are neither the start's nor the goal's, off the walls.
+glide to and fro inside cells that are neither the start's nor the goal's, off the walls (with
+``on_route=1`` only in cells of the start's way to the goal: every episode must pass them).
 
 Everything is drawn from ``numpy.random.default_rng(seed)``: the same seed and knobs give the
 same maze on every machine. A generated maze's name is what makes it again: ``random@17`` (default
@@ -55,6 +56,9 @@ class Knobs:
     loops: float = 0.0
     """Fraction of the walls left by the spanning tree that are removed again."""
     movers: int = 0
+    on_route: int = 0
+    """1: the movers glide in cells of the start's route to the goal (each episode must pass
+    them), not anywhere; 0 (the default): any cell but the start's and the goal's."""
 
     def check(self) -> Knobs:
         w, h = _cell_size(self.cols, self.rows)
@@ -68,6 +72,8 @@ class Knobs:
             )
         if not 0.0 <= self.loops <= 1.0:
             raise MazeError(f"loops must be a fraction in [0, 1], got {self.loops}")
+        if self.on_route not in (0, 1):
+            raise MazeError(f"on_route must be 0 or 1, got {self.on_route}")
         if not 0 <= self.movers <= self.cols * self.rows - 2:
             raise MazeError(
                 f"movers must be between 0 and {self.cols * self.rows - 2} (cells other than "
@@ -152,7 +158,13 @@ def generate(seed: int, knobs: Knobs | None = None) -> Maze:
         gx + w / 2 - THICK / 2,
         gy + h / 2 - THICK / 2,
     )
-    movers = _movers(rng, k.movers, [c for c in range(n) if c not in (start_cell, goal_cell)], k)
+    cells = route[1:-1] if k.on_route else [c for c in range(n) if c not in (start_cell, goal_cell)]
+    if k.movers > len(cells):
+        raise MazeError(
+            f"maze seed {seed}: {k.movers} movers on a route of {len(cells)} cells between the "
+            "start and the goal: use fewer movers or on_route=0"
+        )
+    movers = _movers(rng, k.movers, cells, k)
     maze = Maze(
         name=f"{PREFIX}@{int(seed)}{k.suffix()}",
         size=SIZE,
@@ -299,7 +311,8 @@ def _knobs(parts: list[str], text: str) -> Knobs:
         key, eq, value = p.partition("=")
         if not eq or key not in names:
             raise MazeError(
-                f"bad knob {p!r} in {text!r}: use cols=N, rows=N, loops=F or movers=N, e.g. "
+                f"bad knob {p!r} in {text!r}: use cols=N, rows=N, loops=F, movers=N or "
+                "on_route=1, e.g. "
                 "random:20@0:cols=5:loops=0.25"
             )
         try:

@@ -75,6 +75,27 @@ def test_reachability_check_sees_a_blocked_goal() -> None:
     assert reachable(m) and not reachable(walled)
 
 
+def test_movers_on_route_block_the_only_way() -> None:
+    # without loops the start's route to the goal is the only way: a block across a mover's
+    # cell (a wall box round its glide) cuts it with on_route=1; the default places movers
+    # anywhere, and a route too short for the movers is one line
+    blocked = 0
+    for seed in range(15):
+        for on_route in (0, 1):
+            m = generate(seed, Knobs(movers=1, on_route=on_route))
+            (mv,) = m.movers  # at the centre of its cell: fill the cell but 5 cm at its sides
+            hx, hy = 1.9 / 2 - 0.05, 1.8667 / 2 - 0.05  # a 4 x 3 grid's cell: 1.9 x 1.87 m
+            box = Wall(mv.cx - hx, mv.cy - hy, mv.cx + hx, mv.cy + hy)
+            cut = not reachable(Maze(**{**m.__dict__, "walls": (*m.walls, box)}))
+            if on_route:
+                assert cut, m.name
+            blocked += cut and not on_route
+    assert blocked < 15  # anywhere: many movers are off the route
+    assert generate(3, Knobs(movers=1, on_route=1)).name == "random@3:movers=1:on_route=1"
+    with pytest.raises(MazeError, match="on a route of"):
+        generate(1, Knobs(movers=9, on_route=1))
+
+
 def test_maze_sets_and_generated_names() -> None:
     got = maze_set("smaze, random:3@10, random@5:cols=6:movers=1, zigzag")
     assert [m.name for m in got] == [

@@ -8,12 +8,13 @@
 # random:30@2000:cols=2:rows=2:movers=1) and the rest in the 30 training mazes, NOV=1 breeds for
 # novelty (evolve --novelty; the fitness still picks the winner), MV=V shows the movers apart from
 # the walls in the border cells (--cells spine:mover_value=V: a cell only a mover occupies reads V),
-# AHEAD=S shows each mover also where it will be over the next S seconds (--cells spine:ahead=S).
-# The folder's name says which: neat-nc-geo[-kK][-pPOP][-gGENS][-v][-mN][-cG][-n][-mvV][-aS]-sS;
+# AHEAD=S shows each mover also where it will be over the next S seconds (--cells spine:ahead=S),
+# ROUTE=1 trains in the 30 mazes with their movers on the start's route to the goal (on_route=1).
+# The folder's name says which: neat-nc-geo[-kK][-pPOP][-gGENS][-v][-mN][-cG][-n][-mvV][-aS][-r]-sS;
 # SEEDS= picks seeds; NOMOVERS=1 also evaluates on the held-out mazes without their mover.
 # Resumable; one core per shell.
 cd "$(dirname "$0")/../../.." && { [ ! -f .venv/bin/activate ] || . .venv/bin/activate; }
-M=${M:-1}; TRAIN="random:30@0:movers=$M"; HELD="random:100@1000:movers=1"
+M=${M:-1}; TRAIN="random:30@0:movers=$M${ROUTE:+:on_route=1}"; HELD="random:100@1000:movers=1"
 K=${K:-3}; POP=${POP:-50}; GENS=${GENS:-10}; VALSET="random:20@500:movers=1"
 TAG=""; [ "$K" = 3 ] || TAG="$TAG-k$K"; [ "$POP" = 50 ] || TAG="$TAG-p$POP"; [ "$GENS" = 10 ] || TAG="$TAG-g$GENS"
 EXTRA=(); [ -z "$VAL" ] || { TAG="$TAG-v"; EXTRA=(--validation-mazes "$VALSET"); }
@@ -23,6 +24,7 @@ EXTRA=(); [ -z "$VAL" ] || { TAG="$TAG-v"; EXTRA=(--validation-mazes "$VALSET");
 CELLS=()
 [ -z "$MV" ] || { TAG="$TAG-mv$MV"; CELLS+=("mover_value=$MV"); }
 [ -z "$AHEAD" ] || { TAG="$TAG-a$AHEAD"; CELLS+=("ahead=$AHEAD"); }
+[ -z "$ROUTE" ] || TAG="$TAG-r"
 [ ${#CELLS[@]} = 0 ] || EXTRA+=(--cells "spine:$(IFS=,; echo "${CELLS[*]}")")
 for s in ${SEEDS:-0 1 2 3 4}; do
   d=runs/gen/neat-nc-geo$TAG-s$s
