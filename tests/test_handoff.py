@@ -144,6 +144,7 @@ def test_an_idle_worker_takes_running_robots_and_every_result_stays() -> None:
     assert sum(t.agent_steps for t in batch.tasks) == got.agent_steps  # each step stepped once
 
 
+@pytest.mark.slow  # forks two workers and runs a population twice
 def test_a_worker_that_fails_while_another_waits_fails_the_batch_at_once(monkeypatch) -> None:
     """The worker with the long episodes hands robots to the other, then raises; the other
     finishes them and would wait for more: the evaluation raises the error instead of waiting
