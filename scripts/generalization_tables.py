@@ -38,6 +38,7 @@ LABELS["neat-nc-geo-c4"] = "NEAT-NC (cells), geodesic fitness, 4 generations in 
 LABELS["neat-nc-geo-n"] = "NEAT-NC (cells), geodesic fitness, novelty search"
 LABELS["neat-nc-geo-mv0.5"] = "NEAT-NC (cells, a mover-only cell reads 0.5), geodesic fitness"
 LABELS["neat-nc-geo-a1"] = "NEAT-NC (cells that show the mover's next second), geodesic fitness"
+LABELS["neat-nc-geo-r"] = "NEAT-NC (cells), geodesic fitness, trained with movers on the route"
 LABELS["neat-nc-geo-mv0.5-a1"] = (
     "NEAT-NC (cells that show the mover apart and its next second), geodesic fitness"
 )
