@@ -11,6 +11,7 @@ import numpy as np
 from neatnc_mj import fitness as fit
 from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.maze import Maze
+from neatnc_mj.novelty import cell_index, grid_shape
 from neatnc_mj.popnet import PopulationNet, supported
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Simulator, State
@@ -172,8 +173,6 @@ class Episode:
         """Agent-steps this episode stepped here."""
         self.passed = None
         if passed_cells:
-            from neatnc_mj.novelty import grid_shape
-
             cols, rows = grid_shape(maze.size)
             self.passed = np.zeros((n, cols * rows), dtype=bool)
         # neat-python networks step together (same outputs bit for bit); anything else one by one
@@ -189,8 +188,6 @@ class Episode:
         for i, tr in self.traces.items():
             tr.add(self.state, i, 0.0)
         if self.passed is not None:
-            from neatnc_mj.novelty import cell_index
-
             self.passed[np.arange(n), cell_index(self.state.pose[:, :2], maze.size)] = True
 
     def step(self) -> bool:
@@ -222,8 +219,6 @@ class Episode:
         self.simulated += len(idx)
         self.state = new
         if self.passed is not None:
-            from neatnc_mj.novelty import cell_index
-
             self.passed[idx, cell_index(new.pose[idx, :2], self.sim.maze.size)] = True
         if self.traces:
             tot = self.total.total
@@ -328,6 +323,10 @@ def with_perturb_seed(options: dict[str, Any], seed: int | None) -> dict[str, An
     return {**options, "perturb_seed": int(seed)}
 
 
+SIM_OPTIONS = ("cells", "radar_range", "motion", "perturb")
+"""``evaluate``'s options that make the simulator; the others shape the episode."""
+
+
 def evaluate(
     maze: Maze,
     policies: Sequence[Policy],
@@ -347,7 +346,7 @@ def evaluate(
     """One episode of ``policies`` in a fresh simulator of ``maze`` (``cells``,
     ``radar_range``, ``motion`` and ``perturb`` as ``Simulator``'s; ``perturb_seed`` seeds the
     episode's perturbations, by default 0)."""
-    options = {"cells": cells, "radar_range": radar_range, "motion": motion, "perturb": perturb}
+    options = dict(zip(SIM_OPTIONS, (cells, radar_range, motion, perturb), strict=True))
     with Simulator(maze, len(policies), observe=(observation,), **options) as sim:
         return run_episode(
             sim,

@@ -24,16 +24,13 @@ from typing import Any
 
 import numpy as np
 
-from neatnc_mj.episode import Episode, EpisodeResult, concat
+from neatnc_mj.episode import SIM_OPTIONS, Episode, EpisodeResult, concat
 from neatnc_mj.maze import Maze
 from neatnc_mj.sim import Simulator
 
 STARTED, ACTIVE, IDLE, TASKS = range(4)
 MIN_STEPS_LEFT = 20
 """A part is handed on only while its episode has at least this many control steps to go."""
-SIM_OPTIONS = ("cells", "radar_range", "motion", "perturb")
-"""The episode options that make the simulator (``episode.evaluate``'s); the rest shape the
-episode (``fitness``, ``passed_cells``)."""
 
 NetsOf = Callable[[str, str, Sequence[Any]], tuple[list[Any], str]]
 """(algo, config path, genomes) -> (networks, observation): how a worker makes the policies."""

@@ -80,10 +80,19 @@ class Mover:
         return float(x), float(y)
 
 
-def mover_centres(cx: Any, cy: Any, range_x: Any, range_y: Any, phase: Any) -> tuple[Any, Any]:
+def mover_centres(
+    cx: Any, cy: Any, range_x: Any, range_y: Any, phase: Any, out: tuple | None = None
+) -> tuple[Any, Any]:
     """The movers' law, the one every caller uses: the centre at phase ``phi`` is
-    ``(cx + sin(phi) range_x, cy + cos(phi) range_y)`` (numbers or broadcasting arrays)."""
-    return cx + np.sin(phase) * range_x, cy + np.cos(phase) * range_y
+    ``(cx + sin(phi) range_x, cy + cos(phi) range_y)`` (numbers or broadcasting arrays).
+    ``out``: (x, y, scratch) arrays to compute into (scratch of ``phase``'s shape), the same
+    operations without allocating (the simulator's every step)."""
+    if out is None:
+        return cx + np.sin(phase) * range_x, cy + np.cos(phase) * range_y
+    x, y, s = out
+    np.add(cx, np.multiply(np.sin(phase, out=s), range_x, out=s), out=x)
+    np.add(cy, np.multiply(np.cos(phase, out=s), range_y, out=s), out=y)
+    return x, y
 
 
 def draw_phases(rng: np.random.Generator, n_movers: int) -> np.ndarray:

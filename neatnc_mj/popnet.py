@@ -160,7 +160,7 @@ class PopulationNet:
         self.values = np.array(values, dtype=np.float64)
         self.inputs = np.array(inputs, dtype=np.intp)
         self.outputs = np.array(outputs, dtype=np.intp)
-        self._own = [np.array(o, dtype=np.intp) for o in own]
+        self._net_slots = [np.array(o, dtype=np.intp) for o in own]
         """Each network's slots: its whole state (``export``, ``load``)."""
         self._snapshot = bool(stale)
         for d, j, li in stale:  # slot s of the snapshot is at size + s of [values, snapshot]
@@ -176,13 +176,15 @@ class PopulationNet:
     def export(self, j: int) -> np.ndarray:
         """Network ``j``'s state between two steps: a ``PopulationNet`` made of the same
         network (anywhere in its list) that ``load``s it goes on bit for bit as this one."""
-        return self.values[self._own[j]].copy()
+        return self.values[self._net_slots[j]].copy()
 
     def load(self, j: int, state: np.ndarray) -> None:
         """Give network ``j`` a state ``export`` took from the same network."""
-        if len(state) != len(self._own[j]):
-            raise ValueError(f"a state of {len(state)} values for a network of {len(self._own[j])}")
-        self.values[self._own[j]] = state
+        if len(state) != len(self._net_slots[j]):
+            raise ValueError(
+                f"a state of {len(state)} values for a network of {len(self._net_slots[j])}"
+            )
+        self.values[self._net_slots[j]] = state
 
     def activate(self, obs: np.ndarray) -> np.ndarray:
         """(n, outputs): one step of every network; ``obs`` (n, inputs)."""

@@ -351,39 +351,39 @@ class Simulator:
     def mover_positions(self, phase: np.ndarray | None = None) -> np.ndarray:
         """Mover centres (..., n_movers, 2) at ``phase`` (default: the current shared phases);
         a pinned mover (``pin_mover``) is where it was pinned, whatever the phase."""
-        shared = phase is None or phase is self._phase
-        if shared and self._mover_xy[0] is self._phase:
-            return self._mover_xy[1].copy()
-        p = self._phase if phase is None else np.asarray(phase)
+        if phase is None or phase is self._phase:
+            return self._shared_centres().copy()
+        return self._centres(np.asarray(phase))
+
+    def _centres(self, p: np.ndarray) -> np.ndarray:
+        """The movers' centres (..., n_movers, 2) at phases ``p``, pins applied."""
         mv = self._mv
         out = np.empty((*p.shape, 2))
-        if not len(mv):
-            if shared:
-                self._mover_xy = (self._phase, out.copy())
-            return out
-        out[..., 0], out[..., 1] = mover_centres(mv[:, 0], mv[:, 1], mv[:, 3], mv[:, 4], p)
+        if len(mv):
+            out[..., 0], out[..., 1] = mover_centres(mv[:, 0], mv[:, 1], mv[:, 3], mv[:, 4], p)
         for k, xy in self._pins.items():
             out[..., k, :] = xy
-        if shared:  # the same phases give the same centres until they move on
-            self._mover_xy = (self._phase, out.copy())
         return out
+
+    def _shared_centres(self) -> np.ndarray:
+        """The current shared phases' centres, computed once until the phases move on (or a
+        pin changes): read, never written."""
+        if self._mover_xy[0] is not self._phase:
+            self._mover_xy = (self._phase, self._centres(self._phase))
+        return self._mover_xy[1]
 
     def _glide(self) -> None:
         """The shared movers' centres at each substep of the coming step into ``_mocap_buf``:
         ``mover_positions(phase + frac * speed)``, the same operations into kept buffers."""
+        mv, ph, buf = self._mv, self._glide_ph, self._mocap_buf
+        np.add(
+            self._phase[None, :], np.multiply(self._frac[:, None], mv[None, :, 5], out=ph), out=ph
+        )
         if self._pins:
-            ph = self._phase[None, :] + self._frac[:, None] * self._mv[None, :, 5]
-            self._mocap_buf[:, :, :2] = self.mover_positions(ph)
+            buf[:, :, :2] = self._centres(ph)
             return
-        mv, ph, s, buf = self._mv, self._glide_ph, self._glide_s, self._mocap_buf
-        np.multiply(self._frac[:, None], mv[None, :, 5], out=ph)
-        np.add(self._phase[None, :], ph, out=ph)
-        np.sin(ph, out=s)  # mover_centres: cx + sin(phase) range_x, cy + cos(phase) range_y
-        np.multiply(s, mv[:, 3], out=s)
-        np.add(mv[:, 0], s, out=buf[:, :, 0])
-        np.cos(ph, out=s)
-        np.multiply(s, mv[:, 4], out=s)
-        np.add(mv[:, 1], s, out=buf[:, :, 1])
+        out = (buf[:, :, 0], buf[:, :, 1], self._glide_s)
+        mover_centres(mv[:, 0], mv[:, 1], mv[:, 3], mv[:, 4], ph, out=out)
 
     def _seen_movers(self, movers: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
         """The mover points the border cells see: ``movers``, the centres now ((nm, 2) shared,
@@ -619,7 +619,7 @@ class Simulator:
             # these movers): no contact, so the movers' glide cannot change the robot's
             # numbers; the substeps in one call
             if nm:
-                self._v_mocap[:, :2] = self.mover_positions()
+                self._v_mocap[:, :2] = self._shared_centres()
             mujoco.mj_step(m, d, nstep=k)
         else:
             if nm:
@@ -761,7 +761,7 @@ class Simulator:
             raise ValueError("a perturbed simulator or one with pinned movers cannot export agents")
         idx = np.asarray(idx, dtype=np.intp)
         out: dict[str, Any] = {k: getattr(self, k)[idx].copy() for k in self._AGENT_ARRAYS}
-        out.update(t=self.t, phase=self._phase.copy(), n_agents=self.n_agents)
+        out.update(t=self.t, phase=self._phase.copy())
         out["own"] = None if self._own is None else self._own[idx].copy()
         return out
 
@@ -831,8 +831,7 @@ class Simulator:
         if own:
             movers = each = self.mover_positions(self._own[idx])
         else:
-            self.mover_positions()  # (keeps the current phases' centres: read, never written)
-            movers = self._mover_xy[1]
+            movers = self._shared_centres()
             last, ln, each = self._each
             if last is not movers or ln != n:
                 each = np.broadcast_to(movers, (n, *movers.shape))
@@ -909,7 +908,7 @@ class Simulator:
         operation, in three compiled calls and one ``arctan2`` (the Gymnasium env's every step);
         with ``prev`` (its position before the step) ``_finish_step``'s bookkeeping too."""
         nm = len(self._mv)
-        movers = self.mover_positions()[None] if nm else self._no_movers
+        movers = self._shared_centres()[None] if nm else self._no_movers
         args, speeds = self._atan_args, self._one_speed
         if i == 0:
             idx, poses = self._idx1, self._pose1
