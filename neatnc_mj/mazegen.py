@@ -59,6 +59,9 @@ class Knobs:
     on_route: int = 0
     """1: the movers glide in cells of the start's route to the goal (each episode must pass
     them), not anywhere; 0 (the default): any cell but the start's and the goal's."""
+    mover_speed: float = 1.0
+    """A factor on the movers' drawn speeds (the same draws): below 1 slower movers, e.g. for a
+    curriculum that meets slow movers first."""
 
     def check(self) -> Knobs:
         w, h = _cell_size(self.cols, self.rows)
@@ -72,6 +75,8 @@ class Knobs:
             )
         if not 0.0 <= self.loops <= 1.0:
             raise MazeError(f"loops must be a fraction in [0, 1], got {self.loops}")
+        if not (0.0 < self.mover_speed <= 10.0):
+            raise MazeError(f"mover_speed must be a factor in (0, 10], got {self.mover_speed}")
         if self.on_route not in (0, 1):
             raise MazeError(f"on_route must be 0 or 1, got {self.on_route}")
         if not 0 <= self.movers <= self.cols * self.rows - 2:
@@ -250,7 +255,8 @@ def _path(nbrs: dict[int, list[int]], a: int, b: int) -> list[int]:
 
 def _movers(rng: np.random.Generator, count: int, cells: list[int], k: Knobs) -> list[Mover]:
     """``count`` movers in distinct ``cells``, each gliding along its cell's longer side with
-    0.1 m to spare from the cell's walls; speeds as the paper's (0.03-0.04 rad per step)."""
+    0.1 m to spare from the cell's walls; speeds as the paper's (0.03-0.04 rad per step) times
+    ``mover_speed``."""
     if not count:
         return []
     w, h = _cell_size(k.cols, k.rows)
@@ -260,6 +266,7 @@ def _movers(rng: np.random.Generator, count: int, cells: list[int], k: Knobs) ->
         along_x = bool(rng.integers(2)) if abs(w - h) < 1e-9 else w > h
         reach = (w if along_x else h) / 2 - THICK / 2 - MOVER_RADIUS - 0.1
         speed = float(rng.uniform(0.03, 0.04))
+        speed = speed * k.mover_speed if k.mover_speed != 1.0 else speed
         out.append(
             Mover(cx, cy, MOVER_RADIUS, reach if along_x else 0.0, 0.0 if along_x else reach, speed)
         )
@@ -311,14 +318,15 @@ def _knobs(parts: list[str], text: str) -> Knobs:
         key, eq, value = p.partition("=")
         if not eq or key not in names:
             raise MazeError(
-                f"bad knob {p!r} in {text!r}: use cols=N, rows=N, loops=F, movers=N or "
-                "on_route=1, e.g. "
+                f"bad knob {p!r} in {text!r}: use cols=N, rows=N, loops=F, movers=N, "
+                "on_route=1 or mover_speed=F, e.g. "
                 "random:20@0:cols=5:loops=0.25"
             )
         try:
-            if key != "loops" and not _whole(value):
+            real = key in ("loops", "mover_speed")
+            if not real and not _whole(value):
                 raise ValueError(value)
-            kw[key] = float(value) if key == "loops" else int(value)
+            kw[key] = float(value) if real else int(value)
         except ValueError:
             raise MazeError(f"bad value {value!r} for {key} in {text!r}") from None
     return Knobs(**kw).check()  # type: ignore[arg-type]

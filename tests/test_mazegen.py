@@ -96,6 +96,17 @@ def test_movers_on_route_block_the_only_way() -> None:
         generate(1, Knobs(movers=9, on_route=1))
 
 
+def test_mover_speed_scales_the_drawn_speeds_only() -> None:
+    for seed in range(5):
+        base = generate(seed, Knobs(movers=2))
+        (slow,) = maze_set(f"random@{seed}:movers=2:mover_speed=0.25")
+        assert slow.name == f"random@{seed}:movers=2:mover_speed=0.25"
+        assert slow.walls == base.walls and slow.start == base.start and slow.goal == base.goal
+        for a, b in zip(base.movers, slow.movers, strict=True):
+            assert (b.cx, b.cy, b.range_x, b.range_y) == (a.cx, a.cy, a.range_x, a.range_y)
+            assert b.speed == a.speed * 0.25 and 0.0075 <= b.speed <= 0.01
+
+
 def test_maze_sets_and_generated_names() -> None:
     got = maze_set("smaze, random:3@10, random@5:cols=6:movers=1, zigzag")
     assert [m.name for m in got] == [
@@ -118,6 +129,9 @@ def test_maze_sets_and_generated_names() -> None:
         ("random:3@1:cols=20", "corridors"),
         ("random:3@1:colour=2", "bad knob"),
         ("random@1:loops=2", "loops must be a fraction"),
+        ("random@1:movers=1:mover_speed=0", "mover_speed must be a factor"),
+        ("random@1:movers=1:mover_speed=nan", "mover_speed must be a factor"),
+        ("random@1:movers=1:mover_speed=fast", "bad value 'fast' for mover_speed"),
         ("smaze,,zigzag", "empty part"),
         ("", "empty maze set"),
         ("moon", "unknown maze"),

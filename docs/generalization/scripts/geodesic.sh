@@ -9,8 +9,10 @@
 # novelty (evolve --novelty; the fitness still picks the winner), MV=V shows the movers apart from
 # the walls in the border cells (--cells spine:mover_value=V: a cell only a mover occupies reads V),
 # AHEAD=S shows each mover also where it will be over the next S seconds (--cells spine:ahead=S),
-# ROUTE=1 trains in the 30 mazes with their movers on the start's route to the goal (on_route=1).
-# The folder's name says which: neat-nc-geo[-kK][-pPOP][-gGENS][-v][-mN][-cG][-n][-mvV][-aS][-r]-sS;
+# ROUTE=1 trains in the 30 mazes with their movers on the start's route to the goal (on_route=1),
+# SLOW=F spends the first SLOWG (default 5) generations in the same 30 mazes with movers at F times
+# their speed (--curriculum-mazes random:30@0:movers=1:mover_speed=F), the rest at full speed.
+# The folder's name says which: neat-nc-geo[-kK][-pPOP][-gGENS][-v][-mN][-cG][-n][-mvV][-aS][-r][-slowF[xG]]-sS;
 # SEEDS= picks seeds; NOMOVERS=1 also evaluates on the held-out mazes without their mover.
 # Resumable; one core per shell.
 cd "$(dirname "$0")/../../.." && { [ ! -f .venv/bin/activate ] || . .venv/bin/activate; }
@@ -25,6 +27,8 @@ CELLS=()
 [ -z "$MV" ] || { TAG="$TAG-mv$MV"; CELLS+=("mover_value=$MV"); }
 [ -z "$AHEAD" ] || { TAG="$TAG-a$AHEAD"; CELLS+=("ahead=$AHEAD"); }
 [ -z "$ROUTE" ] || TAG="$TAG-r"
+[ -z "$SLOW" ] || { SLOWG=${SLOWG:-5}; TAG="$TAG-slow$SLOW"; [ "$SLOWG" = 5 ] || TAG="${TAG}x$SLOWG"
+  EXTRA+=(--curriculum-mazes "$TRAIN:mover_speed=$SLOW" --curriculum-generations "$SLOWG"); }
 [ ${#CELLS[@]} = 0 ] || EXTRA+=(--cells "spine:$(IFS=,; echo "${CELLS[*]}")")
 for s in ${SEEDS:-0 1 2 3 4}; do
   d=runs/gen/neat-nc-geo$TAG-s$s
