@@ -37,6 +37,9 @@ LABELS["neat-nc-geo-m3"] = "NEAT-NC (cells), geodesic fitness, 3 movers per trai
 LABELS["neat-nc-geo-c4"] = "NEAT-NC (cells), geodesic fitness, 4 generations in 2 x 2 mazes first"
 LABELS["neat-nc-geo-n"] = "NEAT-NC (cells), geodesic fitness, novelty search"
 LABELS["neat-nc-geo-mv0.5"] = "NEAT-NC (cells, a mover-only cell reads 0.5), geodesic fitness"
+LABELS["neat-nc-geo-slow0.3"] = (
+    "NEAT-NC (cells), geodesic fitness, movers at 0.3 times their speed in the first 5 generations"
+)
 LABELS["neat-nc-geo-a1"] = "NEAT-NC (cells that show the mover's next second), geodesic fitness"
 LABELS["neat-nc-geo-r"] = "NEAT-NC (cells), geodesic fitness, trained with movers on the route"
 LABELS["neat-nc-geo-mv0.5-a1"] = (
