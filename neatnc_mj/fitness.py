@@ -122,6 +122,16 @@ def step_terms(
 
 
 _ONE = np.zeros(1, dtype=np.intp)
+_EVERY: dict[int, np.ndarray] = {}
+
+
+def _every(n: int) -> np.ndarray:
+    """``arange(n)`` of agent indices, kept per ``n`` (read-only)."""
+    got = _EVERY.get(n)
+    if got is None:
+        got = _EVERY[n] = np.arange(n)
+        got.flags.writeable = False
+    return got
 
 
 def one_step_terms(
@@ -134,13 +144,18 @@ def one_step_terms(
     goal_pos: np.ndarray,
     zone: np.ndarray,
     distance: Callable[[np.ndarray], np.ndarray] | None = None,
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
     """(5,) the terms of ``step_terms`` for one agent (``prev``, ``cur`` (1, 2+) positions,
     ``out0``, ``collided``, ``arrived`` arrays whose first entry is the agent's, ``zone`` a
     float64 array), from the compiled kernel that evolution's ``Fitness.add_step`` sums: the
     Gymnasium env's reward is evolution's fitness code. The same numbers as ``step_terms``, bit
-    for bit, but for the sign of a zero term."""
-    table = np.zeros((len(TERMS), 1))
+    for bit, but for the sign of a zero term. ``out``: a (5, 1) float64 table to reuse."""
+    if out is None:
+        table = np.zeros((len(TERMS), 1))
+    else:
+        table = out
+        table.fill(0.0)
     add_step_terms(table, _ONE, prev, cur, out0, t, collided, arrived, goal_pos, zone, _CONSTS)
     if distance is not None:
         table[0] = CM * (distance(prev[:, :2]) - distance(cur[:, :2]))
@@ -163,7 +178,7 @@ def batch_step_terms(
     for the sign of a zero term."""
     n = len(cur)
     table = np.zeros((len(TERMS), n))
-    every = np.arange(n)
+    every = _every(n)
     add_step_terms(table, every, prev, cur, out0, 0, collided, arrived, goal_pos, zone, _CONSTS)
     if arrived.any():  # the kernel takes one step count: the arrivals' bonus at their own
         table[3, arrived] = 0.0 + goal(t[arrived])

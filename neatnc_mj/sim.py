@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -71,6 +71,19 @@ class State:
     def done(self) -> np.ndarray:
         """(n,) bool: the agent has stopped (collided or arrived)."""
         return self.collided | self.arrived
+
+
+class Live(NamedTuple):
+    """A simulator's own per-agent arrays (``Simulator.live``), the fields of ``State`` that
+    every step updates in place: to read between steps, not to keep or write."""
+
+    pose: np.ndarray
+    speed: np.ndarray
+    path_length: np.ndarray
+    collided: np.ndarray
+    arrived: np.ndarray
+    cells: np.ndarray
+    radar: np.ndarray
 
 
 MOTIONS = ("physics", "kinematic")
@@ -212,6 +225,10 @@ class Simulator:
         self._arrived = np.zeros(n, dtype=bool)
         self._cells = np.zeros((n, cells_mod.N_CELLS))
         self._radar = np.ones((n, 8))
+        self.live = Live(
+            self._pose, self._speed, self._path, self._collided, self._arrived, self._cells,
+            self._radar,
+        )  # fmt: skip
         self._kin_v = np.zeros(n)
         """(n,) speed (m/s) of the ``kinematic`` motion's first-order lag."""
         fan = getattr(self.border, "fan", None)
@@ -483,11 +500,18 @@ class Simulator:
 
     def step(self, actions: np.ndarray) -> State:
         """Advance one control step with (n_agents, 2) actions (angular, linear) in [-1, 1]."""
+        self.advance(actions)
+        return self.state()
+
+    def advance(self, actions: np.ndarray) -> None:
+        """``step`` without the copy of the state it returns (the Gymnasium env reads the few
+        numbers it needs from ``pose``, ``speed``, ... itself, ``state()`` when asked)."""
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.n_agents, 2):
             raise ValueError(f"actions must have shape ({self.n_agents}, 2), got {a.shape}")
         if self._one_path and self._own is None and self.one_robot_path:
-            return self._step_one(a)
+            self._step_one(a)
+            return
         if not np.isfinite(a).all():
             raise ValueError("actions must be finite numbers (got NaN or inf)")
         self._synced = False  # the rollout runs in the one-robot path's data
@@ -495,9 +519,11 @@ class Simulator:
         running = np.flatnonzero(~(self._collided | self._arrived))
         r = len(running)
         if self.motion == "kinematic":
-            return self._step_kinematic(a, running)
+            self._step_kinematic(a, running)
+            return
         if r == 1 and self._own is None and self._perturber is None and self.one_robot_path:
-            return self._step_lone(a, running)
+            self._step_lone(a, running)
+            return
         if r:
             ctrl = self._ctrl[:r]
             # movers glide along their formula during the step and end exactly on it
@@ -538,7 +564,7 @@ class Simulator:
             self.advance_movers()
         self.t += 1
         if not r:
-            return self.state()
+            return
         if kernels.diverged(states, start, k * self.model.opt.timestep) >= 0:
             expect = start[:, 0] + k * self.model.opt.timestep
             bad = running[~np.isclose(states[:, -1, 0], expect, atol=1e-9)]
@@ -550,9 +576,9 @@ class Simulator:
         # sensordata of substep j is measured at the state before it (the state after j - 1):
         # keep the final state, or the last one before the touch (none if it touched at once)
         kernels.keep_until_touch(states, sens, self._hit_adr, running, self._state, self._collided)
-        return self._finish_step(running, prev)
+        self._finish_step(running, prev)
 
-    def _step_one(self, a: np.ndarray) -> State:
+    def _step_one(self, a: np.ndarray) -> None:
         """``step`` of a one-robot simulator, operation for operation as the general path:
         where a wall or mover is within reach, the substeps run in a loop of ``mj_step1``
         (which measures the contact sensor at the state before the substep, as ``rollout``
@@ -567,7 +593,7 @@ class Simulator:
             if nm:
                 self.advance_movers()
             self.t += 1
-            return self.state()
+            return
         m = self.model
         pt = self._perturber
         if pt is not None:
@@ -577,14 +603,14 @@ class Simulator:
         touched = self._physics_lone(0, a0, a1, m, bool(self._clear[0]), self._synced)
         self._synced = True
         if self._fan is not None:  # the ray fan's cells: the general path's sensing
-            return self._finish_step(self._idx1, prev)
+            self._finish_step(self._idx1, prev)
+            return
         t0 = time.perf_counter() if self.profile else 0.0
         self._sense_one(0, touched >= 0, prev)
         if pt is not None:
             self._perturb_senses(self._idx1)
         if self.profile:
             self._timed("sensing", t0, 1)
-        return self.state()
 
     def _physics_lone(
         self, i: int, a0: float, a1: float, m: mujoco.MjModel, clear: bool, synced: bool
@@ -652,7 +678,7 @@ class Simulator:
         self._collided[i] = touched >= 0
         return touched
 
-    def _step_lone(self, a: np.ndarray, running: np.ndarray) -> State:
+    def _step_lone(self, a: np.ndarray, running: np.ndarray) -> None:
         """``step`` of an n-agent simulator with one agent left running (a chunk's tail in
         evolution): its physics as the one-robot path's (equal to ``rollout``'s, without the
         call's fixed cost), the rest as the general path."""
@@ -661,9 +687,9 @@ class Simulator:
         prev = self._pose[running, :2].copy()
         self._physics_lone(i, a0, a1, self.model, bool(self._clear[i]), False)
         self._synced = False  # the first MjData holds agent i's state, not agent 0's
-        return self._finish_step(running, prev)
+        self._finish_step(running, prev)
 
-    def _step_kinematic(self, a: np.ndarray, running: np.ndarray) -> State:
+    def _step_kinematic(self, a: np.ndarray, running: np.ndarray) -> None:
         """The paper's 2D kinematics instead of physics (``motion="kinematic"``, for the
         fidelity study): heading += 0.12 clip(out0); v <- 0.9 v + 0.1 target; a move of v along
         the new heading per 0.1 s step; the pose is written into the robot's state, and a
@@ -672,7 +698,7 @@ class Simulator:
             self.advance_movers()
         self.t += 1
         if not len(running):
-            return self.state()
+            return
         prev = self._pose[running, :2].copy()
         target, _ = commands(a[running])
         th = self._pose[running, 2] + OMEGA_MAX * CONTROL_DT * np.clip(a[running, 0], -1.0, 1.0)
@@ -688,9 +714,9 @@ class Simulator:
         st[:, qv], st[:, qv + 1] = c * v, s * v
         self._state[running] = st
         self._synced = False
-        return self._finish_step(running, prev)
+        self._finish_step(running, prev)
 
-    def _finish_step(self, running: np.ndarray, prev: np.ndarray) -> State:
+    def _finish_step(self, running: np.ndarray, prev: np.ndarray) -> None:
         """Sense the agents that ran, add their path, and mark leaving the arena and arriving."""
         t0 = time.perf_counter() if self.profile else 0.0
         self._sense(running, self._collided[running])
@@ -709,7 +735,6 @@ class Simulator:
             w,
             h,
         )
-        return self.state()
 
     def reset_agents(
         self, idx: np.ndarray, phases: np.ndarray, perturb_seeds: np.ndarray | None = None

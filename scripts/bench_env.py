@@ -3,11 +3,13 @@
 Physics is ``substeps`` x ``mj_step`` of the same world driving the same random-action
 episodes (replayed from their states, nothing else computed). An env at ratio 1.0 costs
 nothing but its physics; issue 27's targets are 0.67 for one env (``gym.make``) and 0.9 for the
-vector envs (``gym.make_vec``, SB3's ``MazeVecEnv``). Times are the process's CPU time
-(steadier than the wall clock on a shared machine); repeats are interleaved and the median
-ratio is printed:
+vector envs (``gym.make_vec``, SB3's ``MazeVecEnv``). Every case is built once and driven in
+short blocks, one block of each case in turn (so that a change of the machine's speed, which
+a shared VM shows from second to second, falls on every case of a round alike); times are the
+process's CPU time, and each ratio is the median over the rounds of the case's rate against
+the physics' rate in the same round:
 
-    python scripts/bench_env.py --maze smaze --steps 3000 --repeats 3
+    python scripts/bench_env.py --maze smaze --steps 30000 --block 500
 """
 
 from __future__ import annotations
@@ -20,11 +22,11 @@ from collections.abc import Callable
 import gymnasium as gym
 import mujoco
 import numpy as np
-from bench_ppo import vec_env_rate  # scripts/ is on the path of a script run from it
 
 import neatnc_mj  # noqa: F401  (registers the ids)
 from neatnc_mj.envs import MazeEnv
 from neatnc_mj.envs.registration import ENV_IDS, MAX_EPISODE_STEPS
+from neatnc_mj.envs.vec_env import MazeVecEnv
 from neatnc_mj.robot import commands, wheel_speeds
 from neatnc_mj.sim import STATE_SPEC as STATE
 from neatnc_mj.world import MOVER_HEIGHT
@@ -32,10 +34,11 @@ from neatnc_mj.world import MOVER_HEIGHT
 VEC_ENVS = 8
 
 
-def physics_rate(maze: str, steps: int, seed: int) -> float:
-    """Control steps per second of bare ``mj_step`` (``substeps`` each) on ``maze``'s world,
-    replaying the random-action episodes the envs drive: from each step's start state, its
-    wheel speeds and the movers' end positions, with no sensing and no bookkeeping."""
+def physics_replay(maze: str, steps: int, seed: int) -> Callable[[int], float]:
+    """A function that replays the next ``block`` control steps of bare ``mj_step``
+    (``substeps`` each) on ``maze``'s world and returns their CPU time: the random-action
+    episodes the envs drive, from each step's start state, its wheel speeds and the movers'
+    end positions, with no sensing and no bookkeeping (cycling through ``steps`` of them)."""
     env = MazeEnv(maze)
     sim = env.sim
     acts = np.random.default_rng(seed).uniform(-1, 1, (steps, 2))
@@ -52,70 +55,92 @@ def physics_rate(maze: str, steps: int, seed: int) -> float:
         if term or t >= MAX_EPISODE_STEPS:
             env.reset()
             t = 0
-    m, d = sim.model, mujoco.MjData(sim.model)
+    m, d, k = sim.model, mujoco.MjData(sim.model), sim.substeps
     env.close()
-    t0 = time.process_time()
-    for st, (wl, wr), mo in zip(starts, ctrls, mocaps, strict=True):
-        mujoco.mj_setState(m, d, st, STATE)
-        d.ctrl[:] = wl[0], wr[0]
-        if len(mo):
-            d.mocap_pos[:] = mo
-        mujoco.mj_step(m, d, nstep=sim.substeps)
-    return steps / (time.process_time() - t0)
+    at = [0]
+
+    def run(block: int) -> float:
+        i0 = at[0]
+        t0 = time.process_time()
+        for j in range(i0, i0 + block):
+            st, (wl, wr), mo = starts[j % steps], ctrls[j % steps], mocaps[j % steps]
+            mujoco.mj_setState(m, d, st, STATE)
+            d.ctrl[:] = wl[0], wr[0]
+            if len(mo):
+                d.mocap_pos[:] = mo
+            mujoco.mj_step(m, d, nstep=k)
+        at[0] = i0 + block
+        return time.process_time() - t0
+
+    return run
 
 
-def single_rate(
+def single_env(
     env_id: str,
     observation: str,
-    steps: int,
     seed: int,
     perturb: str | None = None,
     split: dict[str, float] | None = None,
-) -> float:
-    """Random-action steps per second of one ``gym.make`` env (resets included); with
-    ``split``, the simulator's own timings (``Simulator(profile=True)``: its physics calls and
-    its sensing) are added to it, in seconds per step."""
+) -> Callable[[int], float]:
+    """A function that drives one ``gym.make`` env ``block`` random-action steps further
+    (resets included) and returns their CPU time; with ``split``, the simulator's own timings
+    (``Simulator(profile=True)``: its physics calls and its sensing) and the steps' CPU time are
+    added to it, in seconds."""
     env = gym.make(env_id, observation=observation, perturb=perturb)
-    sim = env.unwrapped.sim
-    sim.profile = split is not None
-    acts = np.random.default_rng(seed).uniform(-1, 1, (steps, 2)).astype(np.float32)
+    rng = np.random.default_rng(seed)
     env.reset(seed=seed)
-    sim.timings.update(physics_s=0.0, sensing_s=0.0)
-    t0 = time.process_time()
-    for a in acts:
-        _, _, term, trunc, _ = env.step(a)
-        if term or trunc:
-            env.reset()
-    took = time.process_time() - t0
-    if split is not None:
-        for k in ("physics_s", "sensing_s"):
-            split[k] = split.get(k, 0.0) + sim.timings[k] / steps
-        split["step_s"] = split.get("step_s", 0.0) + took / steps
-    env.close()
-    return steps / took
+
+    def run(block: int) -> float:
+        acts = rng.uniform(-1, 1, (block, 2)).astype(np.float32)
+        sim = env.unwrapped.sim
+        sim.profile = split is not None
+        sim.timings.update(physics_s=0.0, sensing_s=0.0)
+        t0 = time.process_time()
+        for a in acts:
+            _, _, term, trunc, _ = env.step(a)
+            if term or trunc:
+                env.reset()
+        took = time.process_time() - t0
+        if split is not None:
+            for key in ("physics_s", "sensing_s"):
+                split[key] = split.get(key, 0.0) + sim.timings[key]
+            split["step_s"] = split.get("step_s", 0.0) + took
+            split["steps"] = split.get("steps", 0) + block
+        return took
+
+    return run
 
 
-def make_vec_rate(
-    env_id: str, observation: str, steps: int, seed: int, perturb: str | None = None
-) -> float:
-    """Random-action env steps per second of ``gym.make_vec`` (the native vector env)."""
-    envs = gym.make_vec(env_id, num_envs=VEC_ENVS, observation=observation, perturb=perturb)
-    acts = np.random.default_rng(seed).uniform(-1, 1, (steps // VEC_ENVS, VEC_ENVS, 2))
-    envs.reset(seed=seed)
-    t0 = time.process_time()
-    for a in acts.astype(np.float32):
-        envs.step(a)
-    rate = len(acts) * VEC_ENVS / (time.process_time() - t0)
-    envs.close()
-    return rate
+def vector_env(
+    env_id: str, maze: str, observation: str, seed: int, sb3: bool, perturb: str | None = None
+) -> Callable[[int], float]:
+    """A function that drives ``gym.make_vec`` (the native vector env) or SB3's ``MazeVecEnv``
+    of ``VEC_ENVS`` robots ``block`` robot-steps further and returns their CPU time."""
+    if sb3:
+        envs = MazeVecEnv(maze, VEC_ENVS, observation=observation, perturb=perturb)
+        envs.seed(seed)
+        envs.reset()
+    else:
+        envs = gym.make_vec(env_id, num_envs=VEC_ENVS, observation=observation, perturb=perturb)
+        envs.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+
+    def run(block: int) -> float:
+        acts = rng.uniform(-1, 1, (block // VEC_ENVS, VEC_ENVS, 2)).astype(np.float32)
+        t0 = time.process_time()
+        for a in acts:
+            envs.step(a)
+        return time.process_time() - t0
+
+    return run
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ids = {maze: env_id for env_id, maze in ENV_IDS.items()}
     p.add_argument("--maze", default="smaze", choices=sorted(ids))
-    p.add_argument("--steps", type=int, default=3000, help="env steps to time per case")
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--steps", type=int, default=30000, help="robot-steps to time per case")
+    p.add_argument("--block", type=int, default=480, help="robot-steps of a case per round")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
         "--breakdown",
@@ -128,48 +153,53 @@ def main() -> None:
         help="also time the cells envs under these perturbations (e.g. default): their cost",
     )
     a = p.parse_args()
+    if a.block < VEC_ENVS or a.block % VEC_ENVS or a.steps < a.block:
+        p.error(f"--block must be a multiple of {VEC_ENVS} and at most --steps")
     env_id = ids[a.maze]
-    cases: dict[str, Callable[[], float]] = {
-        "physics": lambda: physics_rate(a.maze, a.steps, a.seed)
+    rounds = a.steps // a.block
+    split: dict[str, float] = {}
+    cases: dict[str, Callable[[int], float]] = {
+        "physics": physics_replay(a.maze, min(a.steps, 20000), a.seed)
     }
     for obs in ("cells", "radar"):
-        cases[f"gym.make, {obs}"] = lambda o=obs: single_rate(env_id, o, a.steps, a.seed)
-        cases[f"gym.make_vec({VEC_ENVS}), {obs}"] = lambda o=obs: make_vec_rate(
-            env_id, o, a.steps, a.seed
-        )
-        cases[f"MazeVecEnv({VEC_ENVS}), {obs}"] = lambda o=obs: vec_env_rate(
-            a.maze, VEC_ENVS, a.steps, a.seed, o, time.process_time
-        )
+        cases[f"gym.make, {obs}"] = single_env(env_id, obs, a.seed)
+        cases[f"gym.make_vec({VEC_ENVS}), {obs}"] = vector_env(env_id, a.maze, obs, a.seed, False)
+        cases[f"MazeVecEnv({VEC_ENVS}), {obs}"] = vector_env(env_id, a.maze, obs, a.seed, True)
     if a.perturb:
-        cases[f"gym.make, cells, {a.perturb}"] = lambda: single_rate(
-            env_id, "cells", a.steps, a.seed, a.perturb
+        cases[f"gym.make, cells, {a.perturb}"] = single_env(env_id, "cells", a.seed, a.perturb)
+        cases[f"gym.make_vec({VEC_ENVS}), cells, {a.perturb}"] = vector_env(
+            env_id, a.maze, "cells", a.seed, False, a.perturb
         )
-        cases[f"gym.make_vec({VEC_ENVS}), cells, {a.perturb}"] = lambda: make_vec_rate(
-            env_id, "cells", a.steps, a.seed, a.perturb
-        )
-    for f in cases.values():  # warm up: compiled kernels, first model builds
-        f()
-    rates: dict[str, list[float]] = {k: [] for k in cases}
-    for _ in range(a.repeats):
-        for k, f in cases.items():
-            rates[k].append(f())
-    phys = rates.pop("physics")
+    if a.breakdown:
+        cases["breakdown"] = single_env(env_id, "cells", a.seed, split=split)
+    for run in cases.values():  # warm up: compiled kernels, caches
+        run(a.block)
+    split.clear()
+    took: dict[str, list[float]] = {k: [] for k in cases}
+    for _ in range(rounds):
+        for k, run in cases.items():
+            took[k].append(run(a.block))
+    phys = took.pop("physics")
+    took.pop("breakdown", None)
     print(
-        f"maze {a.maze} ({env_id}), {a.steps} steps a case, CPU time, median of {a.repeats} "
-        "interleaved repeats (each ratio against the physics of its own repeat)"
+        f"maze {a.maze} ({env_id}), {rounds} rounds of {a.block} robot-steps a case, CPU time; "
+        "each ratio the median over the rounds against the physics of its own round"
     )
-    print(f"{'physics (bare mj_step)':28s} {statistics.median(phys):9,.0f} control steps/s")
-    for k, v in rates.items():
-        ratio = statistics.median(r / p for r, p in zip(v, phys, strict=True))
+    rate = a.block / statistics.median(phys)
+    print(f"{'physics (bare mj_step)':28s} {rate:9,.0f} control steps/s")
+    for k, v in took.items():
+        ratio = statistics.median(p / t for t, p in zip(v, phys, strict=True))
+        q1, _, q3 = statistics.quantiles([p / t for t, p in zip(v, phys, strict=True)], n=4)
         target = 0.67 if k.startswith("gym.make,") else 0.9
         mark = "ok" if ratio >= target else f"below {target}"
-        print(f"{k:28s} {statistics.median(v):9,.0f} steps/s = {ratio:4.2f} x physics ({mark})")
+        print(
+            f"{k:28s} {a.block / statistics.median(v):9,.0f} steps/s = {ratio:4.2f} x physics "
+            f"(quartiles {q1:.2f}-{q3:.2f}; {mark})"
+        )
     if a.breakdown:
-        split: dict[str, float] = {}
-        for _ in range(a.repeats):
-            single_rate(env_id, "cells", a.steps, a.seed, split=split)
-        us = {k: v / a.repeats * 1e6 for k, v in split.items()}
-        bare = 1e6 / statistics.median(phys)
+        n = split["steps"]
+        us = {k: v / n * 1e6 for k, v in split.items() if k != "steps"}
+        bare = statistics.median(phys) / a.block * 1e6
         rest = us["step_s"] - us["physics_s"] - us["sensing_s"]
         print(
             f"one cells env's step, {us['step_s']:.0f} us (wall clock inside, CPU time around): "

@@ -168,6 +168,28 @@ def test_same_seed_same_trajectory() -> None:
     assert not np.array_equal(other.movers, runs[0][0].movers)
 
 
+@pytest.mark.parametrize("n", [1, 3])
+def test_advance_is_step_without_the_copy(n: int) -> None:
+    # advance + state() gives step's states bit for bit (the one-robot path and the general
+    # one); live holds the simulator's own arrays, current after every advance
+    rng = np.random.default_rng(3)
+    actions = rng.uniform(-1, 1, (120, n, 2))
+    stepped, advanced = (
+        Simulator(paper_maze("zigzag"), n, seed=4),
+        Simulator(paper_maze("zigzag"), n, seed=4),
+    )
+    stepped.reset(), advanced.reset()
+    for a in actions:
+        want = stepped.step(a)
+        assert advanced.advance(a) is None
+        got = advanced.state()
+        for f in ("pose", "speed", "path_length", "collided", "arrived", "cells", "radar"):
+            np.testing.assert_array_equal(getattr(got, f), getattr(want, f))
+            np.testing.assert_array_equal(getattr(advanced.live, f), getattr(want, f))
+        np.testing.assert_array_equal(got.movers, want.movers)
+    assert want.collided.any() or want.arrived.any()  # the episodes ended on the way
+
+
 def test_threads_give_the_same_trajectory() -> None:
     actions = np.random.default_rng(1).uniform(-1, 1, (40, 6, 2))
     out = []

@@ -16,7 +16,7 @@ from neatnc_mj.maze import Maze, draw_phases
 from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.perturb import episode_seed
 from neatnc_mj.robot import RADAR_RANGE
-from neatnc_mj.sim import Simulator, State
+from neatnc_mj.sim import Live, Simulator, State
 
 
 def cells_space() -> spaces.Box:
@@ -27,7 +27,7 @@ def cells_space() -> spaces.Box:
 
 
 def step_info(
-    s: State, i: int, terms: dict[str, float] | None, episode_fitness: float
+    s: State | Live, i: int, terms: dict[str, float] | None, episode_fitness: float
 ) -> dict[str, Any]:
     """The ``info`` of a step of robot ``i`` of state ``s``: the step's fitness ``terms`` (zeros
     after a reset), its pose, speed, path, whether it collided or arrived, the return so far."""
@@ -101,6 +101,9 @@ class MazeEnv(gym.Env):
         self.fitness = fitness
         self._distance = fit.distance_for(self.maze, fitness)
         self._state: State | None = None
+        self._live: Live | None = None  # the simulator's arrays while an episode runs
+        self._prev = np.zeros((1, 3))  # the pose before the step
+        self._terms = np.zeros((len(fit.TERMS), 1))
         self._phases = np.zeros(len(self.maze.movers))
         self._t = 0
         self._return = 0.0
@@ -116,6 +119,7 @@ class MazeEnv(gym.Env):
         self._zone = np.asarray(maze.see_zone, dtype=np.float64)
         self._distance = fit.distance_for(maze, self.fitness)
         self._state = None
+        self._live = None
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
@@ -123,6 +127,8 @@ class MazeEnv(gym.Env):
     @property
     def state(self) -> State:
         """The simulator's state of the robot after the last reset or step."""
+        if self._state is None and self._live is not None:
+            self._state = self.sim.state()  # built when asked, not at every step
         return self._state
 
     @property
@@ -131,10 +137,10 @@ class MazeEnv(gym.Env):
         return self._phases.copy()
 
     def _obs(self) -> np.ndarray:
-        return getattr(self._state, self.observation)[0].astype(np.float32)
+        return getattr(self._live, self.observation)[0].astype(np.float32)
 
     def _info(self, terms: dict[str, float] | None = None) -> dict[str, Any]:
-        return step_info(self._state, 0, terms, self._return)
+        return step_info(self._live, 0, terms, self._return)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -147,12 +153,14 @@ class MazeEnv(gym.Env):
         self._phases = draw_phases(self.np_random, len(self.maze.movers))
         ps = episode_seed(self.np_random) if self.sim.perturb is not None else None
         self._state = self.sim.reset(phases=self._phases, perturb_seed=ps)
+        self._live = self.sim.live
         self._t = 0
         self._return = 0.0
         return self._obs(), self._info()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        if self._state is None:
+        live = self._live
+        if live is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (2,):
@@ -160,26 +168,29 @@ class MazeEnv(gym.Env):
         a0, a1 = a.tolist()
         if not (math.isfinite(a0) and math.isfinite(a1)):
             raise ValueError(f"action must be finite, got {[a0, a1]}: refusing to pass it on")
-        prev = self._state
-        if prev.collided[0] or prev.arrived[0]:
+        if live.collided[0] or live.arrived[0]:
             raise RuntimeError("the episode has ended (collided or arrived): call reset()")
-        self._state = s = self.sim.step(a[None])
+        prev = self._prev
+        prev[:] = live.pose
+        self.sim.advance(a[None])
+        self._state = None
         self._t += 1
         terms = fit.one_step_terms(
-            prev.pose,
-            s.pose,
+            prev,
+            live.pose,
             a,
             self._t,
-            s.collided,
-            s.arrived,
+            live.collided,
+            live.arrived,
             self._goal,
             self._zone,
             self._distance,
+            self._terms,
         )
         named = dict(zip(fit.TERMS, terms.tolist(), strict=True))
         reward = sum(named.values())
         self._return += reward
-        terminated = bool(s.collided[0] or s.arrived[0])
+        terminated = bool(live.collided[0] or live.arrived[0])
         return self._obs(), reward, terminated, False, self._info(named)
 
     def render(self) -> np.ndarray | None:
@@ -190,7 +201,7 @@ class MazeEnv(gym.Env):
         if self._renderer is None:
             w, h = self._render_opts["width"], self._render_opts["height"]
             self._renderer = make_renderer(self.maze, width=w, height=h)
-        s = self._state
+        s = self.state
         self._renderer.set_pose(s.pose[0], s.movers)
         return self._renderer.render(camera=self._render_opts["camera"])
 

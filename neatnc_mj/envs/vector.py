@@ -90,8 +90,8 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         n = self.num_envs
         step_terms = {k: np.zeros(n) for k in fit.TERMS} if terms is None else terms
         info: dict[str, Any] = {"terms": {}, "_terms": every}
-        for k in fit.TERMS:
-            info["terms"][k], info["terms"][f"_{k}"] = step_terms[k] * np.ones(n), every
+        for k in fit.TERMS:  # each its own array (the step's are rows of a fresh table)
+            info["terms"][k], info["terms"][f"_{k}"] = step_terms[k], every
         for k, v in (
             ("pose", s.pose),
             ("speed", s.speed),
@@ -128,7 +128,7 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         out = self.batch.step(actions)  # envs due to reset step too; their step is discarded
         obs = self.batch.obs(out.state)
         reward, terminated, truncated = out.reward, out.terminated, out.truncated
-        state, terms = out.state, {k: v * np.ones(self.num_envs) for k, v in out.terms.items()}
+        state, terms = out.state, out.terms  # this step's own arrays: changed in place below
         if self.autoreset_mode == AutoresetMode.SAME_STEP:
             return self._same_step(obs, reward, terminated, truncated, state, terms)
         again = np.flatnonzero(self._autoreset)
