@@ -8,7 +8,7 @@ arrive without the mover but not with it ("lost to the mover", with the collisio
 then Fisher's exact test on the pooled successes against the baseline's same seeds, and
 Wilcoxon's signed-rank test over the per-seed differences:
 
-    python scripts/paired_levers.py docs/generalization/results neat-nc-geo-slow0.3 neat-nc-geo-mv0.5
+    python scripts/paired_levers.py docs/generalization/results neat-nc-geo-slow0.3
 """
 
 from __future__ import annotations
@@ -63,9 +63,10 @@ def line(name: str, r: dict, seeds: list[int]) -> str:
     span = f"{seeds[0]}-{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1)) else seeds
     free = "—" if r["free"] is None else f"{r['free']}/{r['n']} = {100 * r['free'] / r['n']:.0f}%"
     lost = "—" if r["free"] is None else f"{r['lost']} ({r['hits']})"
+    seeds_text = ", ".join(map(str, r["per_seed"]))
     return (
         f"| {name} | {span} | {r['k']}/{r['n']} = {100 * r['k'] / r['n']:.0f}% "
-        f"({100 * lo:.0f}%-{100 * hi:.0f}%) | {', '.join(map(str, r['per_seed']))} | {free} | {lost} |"
+        f"({100 * lo:.0f}%-{100 * hi:.0f}%) | {seeds_text} | {free} | {lost} |"
     )
 
 
@@ -97,7 +98,7 @@ def main() -> None:
         w = wilcoxon(diffs).pvalue if any(diffs) and len(diffs) > 1 else float("nan")
         extra = ""
         if mine["free"] is not None and base["free"] is not None:
-            free = [[mine["free"], mine["n"] - mine["free"]], [base["free"], base["n"] - base["free"]]]
+            free = [[x["free"], x["n"] - x["free"]] for x in (mine, base)]
             extra = f"; without the mover Fisher p = {fisher_exact(free).pvalue:.2g}"
         print(
             f"{recipe} against {a.baseline} on seeds {common}: {mine['k']}/{mine['n']} against "
