@@ -572,7 +572,7 @@ class Simulator:
                 f"MuJoCo diverged (and reset) for agent(s) {bad.tolist()} at control step "
                 f"{self.t} in maze {self.maze.name!r}; try a smaller timestep"
             )
-        prev = self._pose[running, :2].copy()
+        prev = self._pose[running, :2]  # a copy (an index array)
         # sensordata of substep j is measured at the state before it (the state after j - 1):
         # keep the final state, or the last one before the touch (none if it touched at once)
         kernels.keep_until_touch(states, sens, self._hit_adr, running, self._state, self._collided)
@@ -684,7 +684,7 @@ class Simulator:
         call's fixed cost), the rest as the general path."""
         i = int(running[0])
         a0, a1 = a[i].tolist()
-        prev = self._pose[running, :2].copy()
+        prev = self._pose[running, :2]  # a copy (an index array)
         self._physics_lone(i, a0, a1, self.model, bool(self._clear[i]), False)
         self._synced = False  # the first MjData holds agent i's state, not agent 0's
         self._finish_step(running, prev)
@@ -699,7 +699,7 @@ class Simulator:
         self.t += 1
         if not len(running):
             return
-        prev = self._pose[running, :2].copy()
+        prev = self._pose[running, :2]  # a copy (an index array)
         target, _ = commands(a[running])
         th = self._pose[running, 2] + OMEGA_MAX * CONTROL_DT * np.clip(a[running, 0], -1.0, 1.0)
         v = self._kin_v[running] = 0.9 * self._kin_v[running] + 0.1 * target

@@ -117,10 +117,8 @@ class RobotBatch:
         if self.state is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(actions, dtype=np.float64).reshape(self.n, 2)
-        if not np.isfinite(a).all():
-            raise ValueError("actions must be finite (got NaN or inf): refusing to pass them on")
         prev = self.state
-        s = self.state = self.sim.step(a)
+        s = self.state = self.sim.step(a)  # which refuses actions that are not finite
         self.t += 1
         terms = fit.batch_step_terms(
             prev.pose,
@@ -135,9 +133,9 @@ class RobotBatch:
         )
         reward = np.zeros(self.n)
         for k in fit.TERMS:  # summed in MazeEnv's order, so the floats are the same
-            reward = reward + terms[k]
+            np.add(reward, terms[k], out=reward)
         self.returns += reward
-        terminated = s.done.copy()
+        terminated = s.collided | s.arrived
         truncated = (self.t >= self.max_episode_steps) & ~terminated
         return BatchStep(s, reward, terminated, truncated, terms)
 

@@ -131,8 +131,8 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         state, terms = out.state, out.terms  # this step's own arrays: changed in place below
         if self.autoreset_mode == AutoresetMode.SAME_STEP:
             return self._same_step(obs, reward, terminated, truncated, state, terms)
-        again = np.flatnonzero(self._autoreset)
-        if len(again):
+        if self._autoreset.any():
+            again = np.flatnonzero(self._autoreset)
             for v in terms.values():
                 v[again] = 0.0
             state = self.batch.reset(again)
