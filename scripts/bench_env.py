@@ -3,7 +3,8 @@
 Physics is ``substeps`` x ``mj_step`` of the same world driving the same random-action
 episodes (replayed from their states, nothing else computed). An env at ratio 1.0 costs
 nothing but its physics; issue 27's targets are 0.67 for one env (``gym.make``) and 0.9 for the
-vector envs (``gym.make_vec``, SB3's ``MazeVecEnv``). Every case is built once and driven in
+vector envs (``gym.make_vec``, SB3's ``MazeVecEnv``); a bare ``Simulator`` of as many robots
+(the vector envs' own, no reward or info) shows their floor. Every case is built once and driven in
 short blocks, one block of each case in turn (so that a change of the machine's speed, which
 a shared VM shows from second to second, falls on every case of a round alike); times are the
 process's CPU time, and each ratio is the median over the rounds of the case's rate against
@@ -27,8 +28,10 @@ import neatnc_mj  # noqa: F401  (registers the ids)
 from neatnc_mj.envs import MazeEnv
 from neatnc_mj.envs.registration import ENV_IDS, MAX_EPISODE_STEPS
 from neatnc_mj.envs.vec_env import MazeVecEnv
+from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.robot import commands, wheel_speeds
 from neatnc_mj.sim import STATE_SPEC as STATE
+from neatnc_mj.sim import Simulator
 from neatnc_mj.world import MOVER_HEIGHT
 
 VEC_ENVS = 8
@@ -135,6 +138,32 @@ def vector_env(
     return run
 
 
+def simulator_alone(maze: str, observation: str, seed: int) -> Callable[[int], float]:
+    """A function that drives a bare ``Simulator`` of ``VEC_ENVS`` robots (the vector envs'
+    own, without their Gymnasium or SB3 layer: no reward, no info) ``block`` robot-steps of
+    random actions further, each robot starting again when its episode ends, and returns their
+    CPU time: the floor under the vector envs' ratio."""
+    sim = Simulator(resolve_maze(maze), VEC_ENVS, observe=(observation,))
+    sim.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    live, nm = sim.live, len(sim.maze.movers)
+    steps = np.zeros(VEC_ENVS, dtype=np.int64)
+
+    def run(block: int) -> float:
+        acts = rng.uniform(-1, 1, (block // VEC_ENVS, VEC_ENVS, 2))
+        t0 = time.process_time()
+        for a in acts:
+            sim.advance(a)
+            steps[:] += 1
+            done = np.flatnonzero(live.collided | live.arrived | (steps >= MAX_EPISODE_STEPS))
+            if len(done):
+                sim.reset_agents(done, rng.uniform(0, 2 * np.pi, (len(done), nm)))
+                steps[done] = 0
+        return time.process_time() - t0
+
+    return run
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ids = {maze: env_id for env_id, maze in ENV_IDS.items()}
@@ -165,6 +194,7 @@ def main() -> None:
         cases[f"gym.make, {obs}"] = single_env(env_id, obs, a.seed)
         cases[f"gym.make_vec({VEC_ENVS}), {obs}"] = vector_env(env_id, a.maze, obs, a.seed, False)
         cases[f"MazeVecEnv({VEC_ENVS}), {obs}"] = vector_env(env_id, a.maze, obs, a.seed, True)
+        cases[f"Simulator({VEC_ENVS}) alone, {obs}"] = simulator_alone(a.maze, obs, a.seed)
     if a.perturb:
         cases[f"gym.make, cells, {a.perturb}"] = single_env(env_id, "cells", a.seed, a.perturb)
         cases[f"gym.make_vec({VEC_ENVS}), cells, {a.perturb}"] = vector_env(
@@ -192,6 +222,8 @@ def main() -> None:
         q1, _, q3 = statistics.quantiles([p / t for t, p in zip(v, phys, strict=True)], n=4)
         target = 0.67 if k.startswith("gym.make,") else 0.9
         mark = "ok" if ratio >= target else f"below {target}"
+        if k.startswith("Simulator"):
+            mark = "no env layer: the vector envs' floor"
         print(
             f"{k:28s} {a.block / statistics.median(v):9,.0f} steps/s = {ratio:4.2f} x physics "
             f"(quartiles {q1:.2f}-{q3:.2f}; {mark})"
