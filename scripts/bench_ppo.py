@@ -43,7 +43,7 @@ def vec_env_rate(
     maze: str, n: int, steps: int, seed: int, observation: str = "radar", clock=time.perf_counter
 ) -> float:
     """Random-action env steps per second of a ``MazeVecEnv`` of ``n`` robots (``clock``: wall
-    time by default; ``scripts/bench_env.py`` passes the process's CPU time)."""
+    time by default, or ``time.process_time`` for the process's CPU time)."""
     venv = MazeVecEnv(maze, n, observation=observation)
     venv.seed(seed)
     venv.reset()

@@ -40,6 +40,9 @@ LABELS["neat-nc-geo-mv0.5"] = "NEAT-NC (cells, a mover-only cell reads 0.5), geo
 LABELS["neat-nc-geo-slow0.3"] = (
     "NEAT-NC (cells), geodesic fitness, movers at 0.3 times their speed in the first 5 generations"
 )
+LABELS["neat-nc-geo-wary2-0.6"] = (
+    "NEAT-NC (cells), geodesic fitness, charged 2 a step within 0.6 m of the mover"
+)
 LABELS["neat-nc-geo-a1"] = "NEAT-NC (cells that show the mover's next second), geodesic fitness"
 LABELS["neat-nc-geo-r"] = "NEAT-NC (cells), geodesic fitness, trained with movers on the route"
 LABELS["neat-nc-geo-mv0.5-a1"] = (
