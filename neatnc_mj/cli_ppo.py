@@ -35,6 +35,7 @@ def cmd_train_ppo(args: argparse.Namespace) -> None:
             train_mazes=args.train_mazes,
             fitness=args.fitness,
             perturb=args.perturb,
+            recurrent=args.recurrent,
         )
         name = "multi" if args.train_mazes else Path(str(args.maze)).stem
         out = Path(args.out or f"runs/ppo-{name}-s{args.seed}")
@@ -113,6 +114,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=1,
         help="robots gathering each rollout, stepped together in one simulator (default 1, the "
         "paper's; 8 or 16 train several times faster, same rollout and batch sizes)",
+    )
+    s.add_argument(
+        "--recurrent",
+        action="store_true",
+        help="sb3-contrib's RecurrentPPO (an LSTM of 128 before the MLP, its memory carried "
+        "through each episode) instead of PPO; about 12 times slower to train on a CPU",
     )
     add_sensing_args(s, motion=False)
     add_perturb_arg(s, "to train under (domain randomisation), drawn at every env reset")

@@ -86,6 +86,9 @@ class PPOSpec:
     """The reward's displacement term: ``paper`` or ``geodesic`` (``fitness.FITNESSES``)."""
     perturb: str | None = None
     """Perturbations trained under (``neatnc_mj.perturb``), drawn at every env reset."""
+    recurrent: bool = False
+    """sb3-contrib's ``RecurrentPPO`` (``MlpLstmPolicy``: an LSTM of ``LSTM_SIZE`` before the
+    paper's MLP, its state carried through each episode) instead of ``PPO``."""
 
     @property
     def sensing(self) -> dict[str, Any]:
@@ -94,6 +97,24 @@ class PPOSpec:
         opts = {"cells": self.cells, "radar_range": self.radar_range}
         opts |= {"perturb": self.perturb} if self.perturb else {}
         return opts | ({"fitness": self.fitness} if self.fitness != "paper" else {})
+
+
+LSTM_SIZE = 128
+"""Hidden units of the recurrent policy's LSTM (as wide as the paper's MLP layers)."""
+
+
+def _algo_class(recurrent: bool) -> Any:
+    """SB3's ``PPO``, or sb3-contrib's ``RecurrentPPO`` (one line if it is not installed)."""
+    if not recurrent:
+        return _sb3().PPO
+    _sb3()
+    try:
+        from sb3_contrib import RecurrentPPO
+    except ImportError:
+        raise PPOError(
+            "--recurrent needs sb3-contrib: pip install sb3-contrib (or the test extra)"
+        ) from None
+    return RecurrentPPO
 
 
 def _sb3() -> Any:
@@ -148,8 +169,10 @@ def run_policy(
     terms = {k: 0.0 for k in info["terms"]}
     if trace is not None:
         trace.add(env.unwrapped.state, 0, 0.0)
+    memory, start = None, np.ones(1, dtype=bool)  # a recurrent policy's state (PPO's: None)
     while not done:
-        action, _ = model.predict(obs, deterministic=True)
+        action, memory = model.predict(obs, memory, start, deterministic=True)
+        start[0] = False
         obs, reward, terminated, truncated, info = env.step(action)
         total += float(reward)
         steps += 1
@@ -194,10 +217,14 @@ def _set_rng(state: dict[str, Any]) -> None:
 
 def _save_checkpoint(model: Any, meta: dict[str, Any], path: Path) -> None:
     """The whole training state after an update, in one file (written atomically): SB3's model
-    (its last observations and episode starts included), the envs, the RNGs, the episode log."""
+    (its last observations and episode starts included; a recurrent one's LSTM states), the envs,
+    the RNGs, the episode log."""
     buf = io.BytesIO()
     model.save(buf)
     state = {"model": buf.getvalue(), "env": model.get_env(), "rng": _rng_state(), "meta": meta}
+    lstm = getattr(model, "_last_lstm_states", None)  # RecurrentPPO's memory, which save leaves
+    if lstm is not None:
+        state["lstm"] = lstm
     write_signed_pickle(path, state)
 
 
@@ -265,6 +292,7 @@ def train_ppo(
             raise PPOError(f"--observation must be radar or cells, got {spec.observation!r}")
         if spec.fitness not in FITNESSES:
             raise PPOError(f"--fitness must be one of {', '.join(FITNESSES)}, got {spec.fitness!r}")
+        _algo_class(spec.recurrent)  # the extra it needs is there
         try:
             spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
             pert = parse_perturb(spec.perturb)
@@ -288,6 +316,8 @@ def train_ppo(
         stored = asdict(spec)
         if not spec.perturb:  # a nominal run's run.json as before the option existed
             del stored["perturb"]
+        if not spec.recurrent:
+            del stored["recurrent"]
         write_run_json(out, "ppo", stored, versions())
 
     import torch
@@ -317,16 +347,19 @@ def train_ppo(
         from neatnc_mj.envs.vec_env import MazeVecEnv
 
         env = MazeVecEnv(maze, spec.envs, spec.observation, **spec.sensing)
+    algo = _algo_class(spec.recurrent)
     ckpt, meta_path = out / "checkpoint.pkl", out / "checkpoint.json"
     old_ckpt = out / "checkpoint.zip"  # runs from before the exact resume
     if ckpt.is_file():
         state = _read_checkpoint(ckpt, trust_checkpoint)
         env.close()
         env = state["env"]  # the envs as they were, mid-episode
-        model = sb3.PPO.load(
+        model = algo.load(
             io.BytesIO(state["model"]), env=env, device="cpu", tensorboard_log=tb, force_reset=False
         )
         _set_rng(state["rng"])  # after load, which seeds them again from the run's seed
+        if "lstm" in state:  # the recurrent policy's memory of the episodes under way
+            model._last_lstm_states = state["lstm"]
         meta = state["meta"]
     elif old_ckpt.is_file():
         if not trust_checkpoint:  # SB3 unpickles parts of it
@@ -337,15 +370,16 @@ def train_ppo(
         model = sb3.PPO.load(old_ckpt, env=env, device="cpu", tensorboard_log=tb)
         meta = json.loads(meta_path.read_text())
     else:
-        model = sb3.PPO(
-            "MlpPolicy",
+        lstm = {"lstm_hidden_size": LSTM_SIZE} if spec.recurrent else {}
+        model = algo(
+            "MlpLstmPolicy" if spec.recurrent else "MlpPolicy",
             env,
             gamma=PAPER["gamma"],
             gae_lambda=PAPER["gae_lambda"],
             n_steps=spec.n_steps // spec.envs,
             batch_size=spec.batch_size,
             learning_rate=PAPER["learning_rate"],
-            policy_kwargs={"net_arch": list(PAPER["net_arch"])},
+            policy_kwargs={"net_arch": list(PAPER["net_arch"]), **lstm},
             seed=spec.seed,
             device="cpu",
             verbose=0,
@@ -445,7 +479,7 @@ def _train_set(out: Path) -> list[Maze]:
     return [maze_from_dict(d, f"{out / 'mazes.json'}[{i}]") for i, d in enumerate(data)]
 
 
-def _data_objects(path: Path, observation: str) -> dict[str, Any]:
+def _data_objects(path: Path, observation: str, recurrent: bool = False) -> dict[str, Any]:
     """What to put in place of every cloudpickled entry of a ``model.zip``'s ``data``, so that
     SB3 unpickles none of them: the objects this program's PPO holds, rebuilt here (the spaces
     from the run's observation, the policy and buffer classes, constant schedules). An entry
@@ -466,8 +500,13 @@ def _data_objects(path: Path, observation: str) -> dict[str, Any]:
         raise PPOError(f"{path} is not a model of this program ({e})") from None
     if not isinstance(data, dict):
         raise PPOError(f"{path} is not a model of this program (its data is not an object)")
+    policy: Any = ActorCriticPolicy
+    if recurrent:
+        from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
+
+        policy = RecurrentActorCriticPolicy
     known = {
-        "policy_class": ActorCriticPolicy,
+        "policy_class": policy,
         "rollout_buffer_class": RolloutBuffer,
         "observation_space": observation_space(observation),
         "action_space": ACTION_SPACE,
@@ -511,16 +550,21 @@ def load_model(run: str | Path) -> Any:
     """The trained model of a finished PPO run folder, read without unpickling anything: the
     cloudpickled entries of ``model.zip`` are replaced by this program's own objects
     (``_data_objects``) and its weights are read by torch's weights-only loader (SB3's)."""
-    sb3 = _sb3()
+    _sb3()
     path = Path(run) / "model.zip"
     if not path.is_file():
         raise PPOError(f"{run} is not a finished PPO run (no model.zip)")
-    observation = str(read_run_json(Path(run))[1].get("observation", "radar"))
+    stored = read_run_json(Path(run))[1]
+    observation = str(stored.get("observation", "radar"))
     if observation not in ("radar", "cells"):
         raise PPOError(f"{run}/run.json: unknown observation {observation!r}")
-    custom = _data_objects(path, observation)
+    recurrent = stored.get("recurrent", False)
+    if not isinstance(recurrent, bool):
+        raise PPOError(f"{run}/run.json: recurrent must be true or false, got {recurrent!r}")
+    algo = _algo_class(recurrent)
+    custom = _data_objects(path, observation, recurrent)
     try:
-        model = sb3.PPO.load(path, device="cpu", custom_objects=custom)
+        model = algo.load(path, device="cpu", custom_objects=custom)
     except Exception as e:  # noqa: BLE001 (a hostile or damaged zip raises anything at all)
         why = " ".join(str(e).split())[:200] or type(e).__name__
         raise PPOError(f"{path} cannot be loaded as this program's model: {why}") from None
@@ -528,6 +572,27 @@ def load_model(run: str | Path) -> Any:
     if tuple(model.policy.observation_space.shape) != want:
         raise PPOError(f"{path}: its policy does not take {observation} observations")
     return model
+
+
+class EpisodePolicy:
+    """obs -> action of a loaded model, one episode at a time: a recurrent policy carries its
+    LSTM state from step to step (``new_episode()`` clears it); PPO's carries nothing."""
+
+    def __init__(self, model: Any) -> None:
+        self.model = model
+        self.new_episode()
+
+    def new_episode(self) -> None:
+        self._memory: Any = None
+        self._start = np.ones(1, dtype=bool)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        batch = np.asarray(obs, dtype=np.float32)[None]
+        action, self._memory = self.model.predict(
+            batch, self._memory, self._start, deterministic=True
+        )
+        self._start[:] = False
+        return np.asarray(action)[0]
 
 
 def predict_actions(model: Any, observations: np.ndarray) -> np.ndarray:

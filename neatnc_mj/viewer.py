@@ -202,10 +202,9 @@ def _policy(info: Any) -> Any:
         ctrl = algo.make_controller()
         return lambda obs: np.asarray(ctrl.activate(obs.tolist()), dtype=np.float64)
     if algo.family == "ppo":
-        from neatnc_mj.ppo import load_model, predict_actions
+        from neatnc_mj.ppo import EpisodePolicy, load_model
 
-        model = load_model(info.path)
-        return lambda obs: predict_actions(model, obs[None].astype(np.float32))[0]
+        return EpisodePolicy(load_model(info.path))  # a recurrent policy's memory included
     net = info.winner["net"]
     return lambda obs: np.asarray(net.activate(obs.tolist()), dtype=np.float64)
 
@@ -273,6 +272,8 @@ def _live(viewer, sim: Any, info: Any, keys: _Keys, speed: float, end) -> None:
             if ended > RESTART_STEPS:  # collided or arrived: start again from the start
                 with viewer.lock():
                     sim.reset(seed=int(info.spec["seed"]))
+                if hasattr(act, "new_episode"):
+                    act.new_episode()
                 path, step, ended = [sim.state().pose[0, :2]], 0, 0
             _panel(viewer, state.cells[0], step, None)
         viewer.sync()

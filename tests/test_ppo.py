@@ -167,3 +167,57 @@ def test_the_checkpoint_holds_the_rollouts_update(tmp_path: Path) -> None:
     a = PPO.load(io.BytesIO(state["model"]), device="cpu").policy.state_dict()
     b = PPO.load(tmp_path / "b" / "model.zip", device="cpu").policy.state_dict()
     assert a.keys() == b.keys() and all(bool((a[k] == b[k]).all()) for k in a)
+
+
+def test_a_recurrent_run_trains_loads_and_keeps_its_memory(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--recurrent trains sb3-contrib's RecurrentPPO; the run loads without unpickling, its
+    evaluation episode carries the LSTM state from step to step (the same episode as stepping
+    the policy by hand with its state, not as one that forgets it), and a resume after a
+    stop equals the run never stopped."""
+    from sb3_contrib import RecurrentPPO
+
+    from neatnc_mj.maze import paper_maze
+    from neatnc_mj.ppo import EpisodePolicy, make_env, run_policy
+
+    args = ["--maze", "dynamic", "--steps", "256", "--seed", "2", "--n-steps", "128"]
+    args += ["--observation", "cells", "--recurrent", "--quiet"]
+    run = tmp_path / "run"
+    assert main(["train-ppo", *args, "--out", str(run)]) == 0
+    assert json.loads((run / "run.json").read_text())["spec"]["recurrent"] is True
+    model = load_model(run)
+    assert isinstance(model, RecurrentPPO) and model.policy.lstm_actor.hidden_size == 128
+    maze = paper_maze("dynamic")
+    ep = run_policy(model, maze, "cells", 5)
+
+    def episode(forget: bool) -> float:
+        env, act = make_env(maze, "cells", 5), EpisodePolicy(model)
+        obs, _ = env.reset(seed=5)
+        total, done = 0.0, False
+        while not done:
+            if forget:
+                act.new_episode()
+            obs, reward, terminated, truncated, _ = env.step(act(obs))
+            total, done = total + float(reward), terminated or truncated
+        return total
+
+    assert ep["fitness"] == episode(forget=False) != episode(forget=True)
+    # evaluate takes it
+    out = tmp_path / "eval.json"
+    assert (
+        main(["evaluate", str(run), "--mazes", "zigzag", "--phases", "1", "--out", str(out)]) == 0
+    )
+    assert json.loads(out.read_text())["overall"]["episodes"] == 1
+
+    # stopped after its first update and resumed: the same weights as the run never stopped
+    def stop(done: int, total: int) -> None:
+        if done > 130:
+            raise KeyboardInterrupt
+
+    spec = PPOSpec("dynamic", steps=256, seed=2, n_steps=128, observation="cells", recurrent=True)
+    with pytest.raises(KeyboardInterrupt):
+        train_ppo(spec, tmp_path / "again", on_progress=stop)
+    train_ppo(None, tmp_path / "again", resume=True)
+    a, b = (load_model(d).policy.state_dict() for d in (run, tmp_path / "again"))
+    assert a.keys() == b.keys() and all(bool((a[k] == b[k]).all()) for k in a)
