@@ -14,8 +14,9 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
-from typing import Any, NamedTuple
+from collections import namedtuple
+from dataclasses import dataclass, fields
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -73,17 +74,9 @@ class State:
         return self.collided | self.arrived
 
 
-class Live(NamedTuple):
-    """A simulator's own per-agent arrays (``Simulator.live``), the fields of ``State`` that
-    every step updates in place: to read between steps, not to keep or write."""
-
-    pose: np.ndarray
-    speed: np.ndarray
-    path_length: np.ndarray
-    collided: np.ndarray
-    arrived: np.ndarray
-    cells: np.ndarray
-    radar: np.ndarray
+Live = namedtuple("Live", [f.name for f in fields(State) if f.name not in ("t", "movers")])
+Live.__doc__ = """A simulator's own per-agent arrays (``Simulator.live``): the fields of ``State``
+that every step updates in place, to read between steps, not to keep or write."""
 
 
 MOTIONS = ("physics", "kinematic")
@@ -226,8 +219,8 @@ class Simulator:
         self._cells = np.zeros((n, cells_mod.N_CELLS))
         self._radar = np.ones((n, 8))
         self.live = Live(
-            self._pose, self._speed, self._path, self._collided, self._arrived, self._cells,
-            self._radar,
+            pose=self._pose, speed=self._speed, path_length=self._path, collided=self._collided,
+            arrived=self._arrived, cells=self._cells, radar=self._radar,
         )  # fmt: skip
         self._kin_v = np.zeros(n)
         """(n,) speed (m/s) of the ``kinematic`` motion's first-order lag."""
