@@ -497,8 +497,8 @@ class Simulator:
         return self.state()
 
     def advance(self, actions: np.ndarray) -> None:
-        """``step`` without the copy of the state it returns (the Gymnasium env reads the few
-        numbers it needs from ``pose``, ``speed``, ... itself, ``state()`` when asked)."""
+        """``step`` without the copy of the state it returns: the Gymnasium env reads what it
+        needs from ``live`` (the simulator's own arrays) and calls ``state()`` when asked."""
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.n_agents, 2):
             raise ValueError(f"actions must have shape ({self.n_agents}, 2), got {a.shape}")
