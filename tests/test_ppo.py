@@ -203,6 +203,15 @@ def test_a_recurrent_run_trains_loads_and_keeps_its_memory(
         return total
 
     assert ep["fitness"] == episode(forget=False) != episode(forget=True)
+    # the live viewer's controller is the same policy, memory and all, new at each episode
+    from neatnc_mj.runfolder import load_run
+    from neatnc_mj.viewer import _policy
+
+    act, obs = _policy(load_run(run)), np.linspace(0, 1, 21)
+    first = act(obs)
+    assert isinstance(act, EpisodePolicy) and not np.array_equal(act(obs), first)
+    act.new_episode()
+    np.testing.assert_array_equal(act(obs), first)
     # evaluate takes it
     out = tmp_path / "eval.json"
     assert (
