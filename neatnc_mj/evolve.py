@@ -10,6 +10,7 @@ checkpointed atomically, so a resumed run ends exactly as an uninterrupted one.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import json
 import multiprocessing as mp
@@ -18,8 +19,9 @@ import platform
 import random
 import signal
 import sys
+import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, replace
 from importlib import metadata, resources
 from pathlib import Path
@@ -206,6 +208,24 @@ def _worker_init(coord: handoff.Coordination) -> None:
     handoff.attach(coord)
 
 
+@contextlib.contextmanager
+def _forked_with_default_sigterm() -> Iterator[None]:
+    """SIGTERM at the system's default while the pool forks its workers (main thread only), so
+    that none starts with a Python handler: a SIGTERM that reached a worker between its fork and
+    its initializer was run by the inherited handler (the CLI's, which raises KeyboardInterrupt
+    wherever the worker was) or dropped by CPython once the initializer had reset it (bpo-43406),
+    and ``Pool.terminate`` then waited for ever on a worker that lived on (reproduced: 1 pool in
+    63 made and terminated at once under load)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    before = signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, before)
+
+
 def _worker_signals() -> None:
     """A forked worker leaves SIGTERM to the system and Ctrl-C to the main process. Forked
     from the CLI it inherits the handler that turns SIGTERM into KeyboardInterrupt; once (CI,
@@ -268,7 +288,8 @@ class Evaluator:
         elif workers > 1:
             ctx = mp.get_context(WORKER_START)
             self._coord = handoff.Coordination(ctx)
-            self._pool = ctx.Pool(workers, initializer=_worker_init, initargs=(self._coord,))
+            with _forked_with_default_sigterm():
+                self._pool = ctx.Pool(workers, initializer=_worker_init, initargs=(self._coord,))
 
     def __call__(
         self, genomes: Sequence[Any], phases: np.ndarray, maze: Maze | None = None

@@ -302,11 +302,12 @@ def test_replay_needs_no_pickle(tmp_path: Path) -> None:
     assert again["fitness"] == r["best_fitness"] and again["success"] == r["success"]
 
 
-@pytest.mark.slow  # forks 24 workers
+@pytest.mark.slow  # forks 302 workers
 def test_workers_end_under_the_cli_sigterm_handler() -> None:
     """Forked under ``neatnc``'s SIGTERM handler, the workers still end when the pool is
     terminated at once (an error right after the start) or closed after work; a hang here
-    fails by the alarm instead of blocking the suite."""
+    fails by the alarm instead of blocking the suite. (Before the pool forked its workers with
+    SIGTERM at its default, about 1 pool in 60-90 made and terminated at once hung.)"""
     import signal
     from importlib import resources
 
@@ -316,14 +317,14 @@ def test_workers_end_under_the_cli_sigterm_handler() -> None:
 
     cfg = str(resources.files("neatnc_mj") / "configs" / "neat-nc.ini")
 
-    def hung(signum: int, frame: object) -> None:
-        raise TimeoutError("a worker pool did not end")
+    def hung(signum: int, frame: object) -> None:  # not an OSError: Popen.poll swallows those
+        raise AssertionError("a worker pool did not end")
 
     before = signal.signal(signal.SIGTERM, cli._terminate)
     alarm = signal.signal(signal.SIGALRM, hung)
     signal.alarm(120)
     try:
-        for _ in range(10):
+        for _ in range(150):
             Evaluator(resolve_maze("smaze"), "neat-nc", cfg, workers=2).close()
         ev = Evaluator(resolve_maze("smaze"), "neat-nc", cfg, workers=2)
         assert ev._pool.map(abs, [1, -2]) == [1, 2]  # the pool works
