@@ -119,7 +119,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--recurrent",
         action="store_true",
         help="sb3-contrib's RecurrentPPO (an LSTM of 128 before the MLP, its memory carried "
-        "through each episode) instead of PPO; about 12 times slower to train on a CPU",
+        "through each episode) instead of PPO; several times slower to train on a CPU",
     )
     add_sensing_args(s, motion=False)
     add_perturb_arg(s, "to train under (domain randomisation), drawn at every env reset")

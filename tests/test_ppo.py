@@ -169,6 +169,7 @@ def test_the_checkpoint_holds_the_rollouts_update(tmp_path: Path) -> None:
     assert a.keys() == b.keys() and all(bool((a[k] == b[k]).all()) for k in a)
 
 
+@pytest.mark.slow  # two short RecurrentPPO trainings and three LSTM episodes: 10-25 s
 def test_a_recurrent_run_trains_loads_and_keeps_its_memory(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
