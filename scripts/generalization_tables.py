@@ -24,6 +24,7 @@ from neatnc_mj.evaluate import success_interval
 LABELS = {"neat-nc": "NEAT-NC (cells)", "neat": "NEAT (radar)", "ppo-radar": "PPO (radar)"}
 LABELS["ppo-cells"] = "PPO (cells)"
 LABELS["ppo-cells-geo"] = "PPO (cells), geodesic reward"
+LABELS["ppo-cells-geo-lstm"] = "RecurrentPPO (cells), geodesic reward"
 LABELS["neat-nc-g30"] = "NEAT-NC (cells), 30 generations"
 LABELS["neat-nc-geo"] = "NEAT-NC (cells), geodesic fitness"
 LABELS["neat-nc-geo-k6"] = "NEAT-NC (cells), geodesic fitness, 6 mazes per generation"
