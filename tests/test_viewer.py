@@ -67,7 +67,11 @@ def _view(display: str, *args: str) -> subprocess.Popen:
     )
 
 
-@pytest.mark.parametrize("live", [False, True], ids=["replay", "live"])
+@pytest.mark.parametrize(
+    "live",
+    [pytest.param(False, marks=pytest.mark.slow), True],  # 20 s each: replay in the slow set
+    ids=["replay", "live"],
+)
 def test_viewer_shows_the_robot_and_its_path(display: str, run: Path, tmp_path: Path, live) -> None:
     proc = _view(display, str(run), "--seconds", "20", *(["--live"] if live else []))
 
