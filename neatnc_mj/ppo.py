@@ -169,10 +169,9 @@ def run_policy(
     terms = {k: 0.0 for k in info["terms"]}
     if trace is not None:
         trace.add(env.unwrapped.state, 0, 0.0)
-    memory, start = None, np.ones(1, dtype=bool)  # a recurrent policy's state (PPO's: None)
+    act = EpisodePolicy(model)  # a recurrent policy's memory carried from step to step
     while not done:
-        action, memory = model.predict(obs, memory, start, deterministic=True)
-        start[0] = False
+        action = act(obs)
         obs, reward, terminated, truncated, info = env.step(action)
         total += float(reward)
         steps += 1
