@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from neatnc_mj.kernels import add_step_terms
+from neatnc_mj.kernels import add_step_terms, sum_rows
 
 CM = 100.0
 """Metres -> paper px (cm)."""
@@ -172,10 +172,12 @@ def batch_step_terms(
     goal_pos: np.ndarray,
     zone: np.ndarray,
     distance: Callable[[np.ndarray], np.ndarray] | None = None,
+    total: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """``step_terms`` of n agents each at its own step ``t`` (n,) (the vector envs' robots),
     from evolution's compiled kernel as ``one_step_terms``: the same numbers bit for bit, but
-    for the sign of a zero term."""
+    for the sign of a zero term. ``total`` (n,): set to the terms' sum, added in ``TERMS``'
+    order from zero (``MazeEnv``'s reward, the same floats)."""
     n = len(cur)
     table = np.zeros((len(TERMS), n))
     every = _every(n)
@@ -184,6 +186,8 @@ def batch_step_terms(
         table[3, arrived] = 0.0 + goal(t[arrived])
     if distance is not None:
         table[0] = CM * (distance(prev[:, :2]) - distance(cur[:, :2]))
+    if total is not None:
+        sum_rows(table, total)
     return dict(zip(TERMS, table, strict=True))
 
 

@@ -156,6 +156,52 @@ def keep_until_touch(
 
 
 @njit(cache=True, nogil=True)
+def settle_step(
+    states: np.ndarray,
+    sens: np.ndarray,
+    start: np.ndarray,
+    span: float,
+    hit: int,
+    running: np.ndarray,
+    state: np.ndarray,
+    collided: np.ndarray,
+    pose: np.ndarray,
+    prev: np.ndarray,
+) -> int:
+    """The rollout's end in one call: ``diverged`` (its answer returned, nothing written when
+    one did), then the running agents' positions before the step into ``prev`` (r, 2) and
+    ``keep_until_touch``."""
+    j = diverged(states, start, span)
+    if j >= 0:
+        return j
+    for j in range(running.shape[0]):
+        prev[j, 0], prev[j, 1] = pose[running[j], 0], pose[running[j], 1]
+    keep_until_touch(states, sens, hit, running, state, collided)
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def store_poses(
+    idx: np.ndarray,
+    poses: np.ndarray,
+    angles: np.ndarray,
+    speeds: np.ndarray,
+    clear: np.ndarray,
+    pose_out: np.ndarray,
+    speed_out: np.ndarray,
+    clear_out: np.ndarray,
+) -> None:
+    """The headings (``angles``' first n) into ``poses`` (n, 3), then agents ``idx``'s poses,
+    speeds and broadphase answers into the simulator's arrays."""
+    for j in range(idx.shape[0]):
+        poses[j, 2] = angles[j]
+        i = idx[j]
+        pose_out[i, 0], pose_out[i, 1], pose_out[i, 2] = poses[j, 0], poses[j, 1], poses[j, 2]
+        speed_out[i] = speeds[j]
+        clear_out[i] = clear[j]
+
+
+@njit(cache=True, nogil=True)
 def pose_parts(state: np.ndarray, idx: np.ndarray, qpos: int, qvel: int) -> np.ndarray:
     """(5, n) of agents ``idx``: x, y, the two arguments of the heading's ``arctan2`` (as
     ``sim.headings`` computes them from the quaternion; numpy's ``arctan2`` is not the C
@@ -438,3 +484,14 @@ def one_finish(
         v = dist[k] / radius
         radar[k] = 1.0 if (v < 0) or (v > 1.0) else v
     finish_step(running, pose, prev, path, collided, arrived, goal, arrive_dist, width, height)
+
+
+@njit(cache=True, nogil=True)
+def sum_rows(table: np.ndarray, out: np.ndarray) -> None:
+    """``out`` (n,) = the rows of ``table`` (k, n) added one by one from zero, in their order
+    (the floats of ``np.add``-ing them in turn)."""
+    for j in range(table.shape[1]):
+        r = 0.0
+        for k in range(table.shape[0]):
+            r += table[k, j]
+        out[j] = r

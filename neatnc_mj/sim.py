@@ -298,6 +298,9 @@ class Simulator:
         """``_mocap_buf`` as the substeps' rows of the rollout's mocap controls (a view)."""
         self._sense_bufs: dict[int, tuple[np.ndarray, ...]] = {}
         """The n-agent sensing's output buffers, by the number of agents sensed."""
+        self._empty_movers: dict[int, np.ndarray] = {}
+        self._prev_bufs = [np.empty((r, 2)) for r in range(1, self.n_agents + 1)]
+        """The general path's positions before a step, by the number of agents that ran."""
         self._each: tuple[np.ndarray | None, int, np.ndarray | None] = (None, 0, None)
         """The shared movers' centres last broadcast to every sensed agent, and the view."""
         ahead = getattr(self.border, "ahead", 0.0) if len(self._mv) else 0.0
@@ -394,6 +397,13 @@ class Simulator:
             return
         out = (buf[:, :, 0], buf[:, :, 1], self._glide_s)
         mover_centres(mv[:, 0], mv[:, 1], mv[:, 3], mv[:, 4], ph, out=out)
+
+    def _no_movers_of(self, n: int) -> np.ndarray:
+        """An empty (n, 0, 2) of mover centres for a maze without movers: read, never written."""
+        out = self._empty_movers.get(n)
+        if out is None:
+            out = self._empty_movers[n] = np.empty((n, 0, 2))
+        return out
 
     def _seen_movers(self, movers: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
         """The mover points the border cells see: ``movers``, the centres now ((nm, 2) shared,
@@ -558,17 +568,18 @@ class Simulator:
         self.t += 1
         if not r:
             return
-        if kernels.diverged(states, start, k * self.model.opt.timestep) >= 0:
-            expect = start[:, 0] + k * self.model.opt.timestep
+        prev = self._prev_bufs[r - 1]
+        # sensordata of substep j is measured at the state before it (the state after j - 1):
+        # keep the final state, or the last one before the touch (none if it touched at once)
+        span = k * self.model.opt.timestep
+        h, st, hit, pose = self._hit_adr, self._state, self._collided, self._pose
+        if kernels.settle_step(states, sens, start, span, h, running, st, hit, pose, prev) >= 0:
+            expect = start[:, 0] + span
             bad = running[~np.isclose(states[:, -1, 0], expect, atol=1e-9)]
             raise SimulationError(
                 f"MuJoCo diverged (and reset) for agent(s) {bad.tolist()} at control step "
                 f"{self.t} in maze {self.maze.name!r}; try a smaller timestep"
             )
-        prev = self._pose[running, :2]  # a copy (an index array)
-        # sensordata of substep j is measured at the state before it (the state after j - 1):
-        # keep the final state, or the last one before the touch (none if it touched at once)
-        kernels.keep_until_touch(states, sens, self._hit_adr, running, self._state, self._collided)
         self._finish_step(running, prev)
 
     def _step_one(self, a: np.ndarray) -> None:
@@ -715,7 +726,7 @@ class Simulator:
         self._sense(running, self._collided[running])
         if self.profile:
             self._timed("sensing", t0, len(running))
-        w, h = self.maze.size
+        w, h = self._size
         kernels.finish_step(
             running,
             self._pose,
@@ -846,7 +857,9 @@ class Simulator:
             self._sense_one(int(idx[0]), bool(known_hit[0]))
             return
         n, own = len(idx), self._own is not None
-        if own:
+        if own and not len(self._mv):
+            movers = each = self._no_movers_of(n)
+        elif own:
             movers = each = self.mover_positions(self._own[idx])
         else:
             movers = self._shared_centres()
@@ -866,11 +879,8 @@ class Simulator:
             self._mv_r, _REACH, self._reach_r, self._far,
             poses, atan_args, speed, near, clear,
         )  # fmt: skip
-        self._clear[idx] = clear
         angles = np.arctan2(atan_args[0], atan_args[1])  # numpy's: headings, goal directions
-        poses[:, 2] = angles[:n]
-        self._pose[idx] = poses
-        self._speed[idx] = speed
+        kernels.store_poses(idx, poses, angles, speed, clear, self._pose, self._speed, self._clear)
         m, d, hit = self.model, self._scratch, self._hit_adr
         casts = self._casts
         if len(self._mv) and (casts or near.any()):

@@ -172,6 +172,13 @@ def main() -> None:
     p.add_argument("--block", type=int, default=480, help="robot-steps of a case per round")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
+        "--observations",
+        nargs="+",
+        choices=("cells", "radar"),
+        default=["cells", "radar"],
+        help="the observations whose cases to time (default both)",
+    )
+    p.add_argument(
         "--breakdown",
         action="store_true",
         help="also time where one cells env's step goes (its physics calls, sensing, the rest)",
@@ -190,7 +197,7 @@ def main() -> None:
     cases: dict[str, Callable[[int], float]] = {
         "physics": physics_replay(a.maze, min(a.steps, 20000), a.seed)
     }
-    for obs in ("cells", "radar"):
+    for obs in a.observations:
         cases[f"gym.make, {obs}"] = single_env(env_id, obs, a.seed)
         cases[f"gym.make_vec({VEC_ENVS}), {obs}"] = vector_env(env_id, a.maze, obs, a.seed, False)
         cases[f"MazeVecEnv({VEC_ENVS}), {obs}"] = vector_env(env_id, a.maze, obs, a.seed, True)

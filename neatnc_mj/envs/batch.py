@@ -22,14 +22,15 @@ from neatnc_mj.maze import Maze, draw_phases
 from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.perturb import episode_seed
 from neatnc_mj.robot import RADAR_RANGE
-from neatnc_mj.sim import Simulator, State
+from neatnc_mj.sim import Live, Simulator, State
 
 
 @dataclass(frozen=True)
 class BatchStep:
     """What one step of every robot gave (arrays of n)."""
 
-    state: State
+    live: Live
+    """The simulator's own arrays after the step (read now; ``RobotBatch.state`` is a copy)."""
     reward: np.ndarray
     """float64, the terms summed in ``MazeEnv``'s order (so the floats are the same)."""
     terminated: np.ndarray
@@ -83,7 +84,10 @@ class RobotBatch:
         self.rngs = [np.random.default_rng() for _ in range(n)]
         self.t = np.zeros(n, dtype=np.int64)
         self.returns = np.zeros(n)
-        self.state: State | None = None
+        self._state: State | None = None
+        self.started = False
+        """Whether a reset has run (``step`` refuses to before)."""
+        self._prev = np.empty((n, 3))
         self._goal = np.asarray(self.maze.goal, dtype=np.float64)
         self._zone = np.asarray(self.maze.see_zone, dtype=np.float64)
         self._distance = fit.distance_for(self.maze, fitness)
@@ -93,9 +97,17 @@ class RobotBatch:
         """Reseed robot ``i``'s generator (its next episodes' mover phases)."""
         self.rngs[i] = np.random.default_rng(seed)
 
-    def obs(self, state: State | None = None) -> np.ndarray:
+    @property
+    def state(self) -> State | None:
+        """Every robot's state now (a copy, made when first asked after a step); None before
+        the first reset."""
+        if self._state is None and self.started:
+            self._state = self.sim.state()
+        return self._state
+
+    def obs(self, state: State | Live | None = None) -> np.ndarray:
         """(n, d) float32 observations of ``state`` (default: the current one)."""
-        s = self.state if state is None else state
+        s = self.sim.live if state is None else state
         return getattr(s, self.observation).astype(np.float32)
 
     def reset(self, idx: Sequence[int] | np.ndarray) -> State:
@@ -107,37 +119,39 @@ class RobotBatch:
             if self.sim.perturb is not None:
                 seeds.append(episode_seed(self.rngs[i]))
         ph = np.array(phases).reshape(len(idx), self._n_movers)
-        self.state = self.sim.reset_agents(idx, ph, seeds if seeds else None)
+        self._state = self.sim.reset_agents(idx, ph, seeds if seeds else None)
+        self.started = True
         self.t[idx] = 0
         self.returns[idx] = 0.0
-        return self.state
+        return self._state
 
     def step(self, actions: np.ndarray) -> BatchStep:
         """Step every robot (an ended one stays frozen) with (n, 2) actions."""
-        if self.state is None:
+        if not self.started:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(actions, dtype=np.float64).reshape(self.n, 2)
-        prev = self.state
-        s = self.state = self.sim.step(a)  # which refuses actions that are not finite
+        live, prev = self.sim.live, self._prev
+        prev[:] = live.pose
+        self.sim.advance(a)  # which refuses actions that are not finite
+        self._state = None
         self.t += 1
+        reward = np.empty(self.n)  # the terms summed in MazeEnv's order: the same floats
         terms = fit.batch_step_terms(
-            prev.pose,
-            s.pose,
+            prev,
+            live.pose,
             np.ascontiguousarray(a[:, 0]),
             self.t,
-            s.collided,
-            s.arrived,
+            live.collided,
+            live.arrived,
             self._goal,
             self._zone,
             self._distance,
+            total=reward,
         )
-        reward = np.zeros(self.n)
-        for k in fit.TERMS:  # summed in MazeEnv's order, so the floats are the same
-            np.add(reward, terms[k], out=reward)
         self.returns += reward
-        terminated = s.collided | s.arrived
+        terminated = live.collided | live.arrived
         truncated = (self.t >= self.max_episode_steps) & ~terminated
-        return BatchStep(s, reward, terminated, truncated, terms)
+        return BatchStep(live, reward, terminated, truncated, terms)
 
     def close(self) -> None:
         self.sim.close()

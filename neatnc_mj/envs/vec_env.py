@@ -69,12 +69,12 @@ class MazeVecEnv(VecEnv):
         self._actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 2)
 
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
-        if self.batch.state is None or self._actions is None:
+        if not self.batch.started or self._actions is None:
             raise RuntimeError("call reset() and step_async() before step_wait()")
         a, self._actions = self._actions, None
         b = self.batch
         out = b.step(a)
-        s = out.state
+        s = out.live
         dones = out.terminated | out.truncated
         obs = b.obs(s)
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]

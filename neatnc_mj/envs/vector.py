@@ -126,9 +126,9 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         self, actions: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         out = self.batch.step(actions)  # envs due to reset step too; their step is discarded
-        obs = self.batch.obs(out.state)
+        obs = self.batch.obs(out.live)
         reward, terminated, truncated = out.reward, out.terminated, out.truncated
-        state, terms = out.state, out.terms  # this step's own arrays: changed in place below
+        state, terms = self.batch.state, out.terms  # this step's own: changed in place below
         if self.autoreset_mode == AutoresetMode.SAME_STEP:
             return self._same_step(obs, reward, terminated, truncated, state, terms)
         if self._autoreset.any():

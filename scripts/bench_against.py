@@ -1,0 +1,119 @@
+"""This checkout's env step against another revision's, in one process, blocks alternated.
+
+On a shared VM the machine's speed moves by 10-30% from minute to minute, so two runs of
+``bench_env.py`` cannot show a change of a few percent. This script exports the package of
+``REV`` (``git archive``) into a temporary folder under another name, builds the same env from
+both versions, and drives them with the same random actions in alternating blocks (which one
+goes first alternates too). It checks that both give the same observations and rewards bit for
+bit, and prints the median over the rounds of the block-time ratio this / REV (below 1: this
+checkout is faster), with quartiles:
+
+    python scripts/bench_against.py HEAD --env vec --maze smaze --rounds 200
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+OTHER = "neatnc_mj_other"
+
+
+def export(rev: str, into: Path) -> None:
+    """``rev``'s ``neatnc_mj`` package as ``OTHER`` under ``into`` (its assets linked)."""
+    tar = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", rev, "neatnc_mj"], capture_output=True, check=False
+    )
+    if tar.returncode:
+        sys.exit(f"bench_against: git archive {rev}: {tar.stderr.decode().strip()}")
+    subprocess.run(["tar", "-x", "-C", str(into)], input=tar.stdout, check=True)
+    pkg = into / OTHER
+    (into / "neatnc_mj").rename(pkg)
+    for f in pkg.rglob("*.py"):
+        f.write_text(re.sub(r"\bneatnc_mj\b", OTHER, f.read_text()))
+    (into / "assets").symlink_to(ROOT / "assets")
+
+
+def make(pkg: str, kind: str, maze: str, observation: str, n: int) -> Any:
+    """One env of package ``pkg``: ``vec`` (SB3's ``MazeVecEnv`` of n robots) or ``one``
+    (``MazeEnv``), reset with seed 0."""
+    if kind == "vec":
+        env = importlib.import_module(f"{pkg}.envs.vec_env").MazeVecEnv(
+            maze, n, observation=observation
+        )
+        env.seed(0)
+        env.reset()
+        return env
+    env = importlib.import_module(f"{pkg}.envs").MazeEnv(maze, observation=observation)
+    env.reset(seed=0)
+    return env
+
+
+def drive(env: Any, kind: str, acts: np.ndarray) -> tuple[float, list[np.ndarray]]:
+    """CPU time of stepping ``env`` through ``acts`` (resets included), and what it returned."""
+    got: list[np.ndarray] = []
+    t0 = time.process_time()
+    if kind == "vec":
+        for a in acts:
+            obs, rew, _, _ = env.step(a)
+            got += (obs, rew)
+    else:
+        for a in acts:
+            obs, rew, term, trunc, _ = env.step(a)
+            got += (obs, np.float64(rew))
+            if term or trunc:
+                env.reset()
+    return time.process_time() - t0, got
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("rev", help="the git revision to compare with (e.g. HEAD)")
+    p.add_argument("--env", choices=("vec", "one"), default="vec")
+    p.add_argument("--maze", default="smaze")
+    p.add_argument("--observation", choices=("cells", "radar"), default="cells")
+    p.add_argument("--n", type=int, default=8, help="robots of the vector env")
+    p.add_argument("--rounds", type=int, default=200)
+    p.add_argument("--block", type=int, default=60, help="env steps per block")
+    a = p.parse_args()
+    warnings.filterwarnings("ignore")  # both versions register the same Gymnasium ids
+    with tempfile.TemporaryDirectory() as tmp:
+        export(a.rev, Path(tmp))
+        sys.path.insert(0, tmp)
+        envs = {k: make(k, a.env, a.maze, a.observation, a.n) for k in ("neatnc_mj", OTHER)}
+        rng = np.random.default_rng(0)
+        shape = (a.block, a.n, 2) if a.env == "vec" else (a.block, 2)
+        took: dict[str, list[float]] = {k: [] for k in envs}
+        for r in range(a.rounds):
+            acts = rng.uniform(-1, 1, shape).astype(np.float32)
+            out = {}
+            for k in list(envs)[:: 1 if r % 2 else -1]:
+                t, out[k] = drive(envs[k], a.env, acts)
+                took[k].append(t)
+            if not all(np.array_equal(x, y) for x, y in zip(*out.values(), strict=True)):
+                sys.exit(f"bench_against: this checkout and {a.rev} differ in round {r}")
+    ratio = [x / y for x, y in zip(took["neatnc_mj"], took[OTHER], strict=True)]
+    q1, q3 = np.percentile(ratio, [25, 75])
+    per = {k: statistics.median(v) / a.block * 1e6 for k, v in took.items()}
+    print(
+        f"{a.env} env, {a.maze}, {a.observation}, {a.rounds} rounds of {a.block} steps, CPU "
+        f"time: this checkout / {a.rev} = {statistics.median(ratio):.4f} (quartiles "
+        f"{q1:.4f}-{q3:.4f}); {per['neatnc_mj']:.0f} against {per[OTHER]:.0f} us a step; "
+        "the same observations and rewards bit for bit"
+    )
+
+
+if __name__ == "__main__":
+    main()
