@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from neatnc_mj import kernels
 from neatnc_mj.kernels import add_step_terms, sum_rows
 
 CM = 100.0
@@ -123,6 +124,32 @@ def step_terms(
 
 _ONE = np.zeros(1, dtype=np.intp)
 _EVERY: dict[int, np.ndarray] = {}
+
+
+def batch_step_end(
+    prev: np.ndarray,
+    cur: np.ndarray,
+    out0: np.ndarray,
+    t: np.ndarray,
+    collided: np.ndarray,
+    arrived: np.ndarray,
+    goal_pos: np.ndarray,
+    zone: np.ndarray,
+    max_steps: int,
+    table: np.ndarray,
+    reward: np.ndarray,
+    returns: np.ndarray,
+    terminated: np.ndarray,
+    truncated: np.ndarray,
+) -> None:
+    """The vector envs' step end under the paper's fitness in one compiled call: each robot's
+    step count ``t`` on by one, its five terms at that step into ``table`` (5, n; the numbers
+    of ``batch_step_terms``), their sum into ``reward`` and ``returns``, and ``terminated``,
+    ``truncated``."""
+    kernels.batch_step_end(
+        prev, cur, out0, t, collided, arrived, goal_pos, zone, _CONSTS, max_steps,
+        table, reward, returns, terminated, truncated,
+    )  # fmt: skip
 
 
 def _every(n: int) -> np.ndarray:

@@ -359,20 +359,86 @@ def add_step_terms(
     ``collided``, ``arrived`` (n,) of every agent; ``consts``: cm per m, the see-zone half box
     and bonus, the smoothness factor, the goal bonus, time bonus and episode steps, the
     collision penalty. numpy's sums of two add from 0.0: so do these."""
-    cm, h, zone_bonus, smooth, goal_bonus, time_bonus, steps, crash = consts
-    x0, y0, x1, y1 = zone[0], zone[1], zone[2], zone[3]
     for j in range(idx.shape[0]):
         i = idx[j]
-        px, py, cx, cy = prev[i, 0], prev[i, 1], cur[i, 0], cur[i, 1]
-        gx, gy = goal[0] - px, goal[1] - py
-        norm = math.sqrt((0.0 + gx * gx) + gy * gy)
-        dot = (0.0 + (cx - px) * gx) + (cy - py) * gy
-        sums[0, i] += cm * (dot / norm if norm > 0 else 0.0)
-        inside = (cx + h > x0) and (cx - h < x1) and (cy + h > y0) and (cy - h < y1)
-        sums[1, i] += zone_bonus if inside else 0.0
-        sums[2, i] += -smooth * abs(out0[i])
-        sums[3, i] += (goal_bonus + time_bonus * (steps - float(t))) if arrived[i] else 0.0
-        sums[4, i] += crash if collided[i] else 0.0
+        p, c = prev[i], cur[i]
+        d, z, sm, g, x = agent_terms(
+            p[0], p[1], c[0], c[1], out0[i], t, collided[i], arrived[i], goal, zone, consts
+        )
+        sums[0, i] += d
+        sums[1, i] += z
+        sums[2, i] += sm
+        sums[3, i] += g
+        sums[4, i] += x
+
+
+@njit(cache=True, nogil=True)
+def agent_terms(
+    px: float,
+    py: float,
+    cx: float,
+    cy: float,
+    out0: float,
+    t: float,
+    collided: bool,
+    arrived: bool,
+    goal: np.ndarray,
+    zone: np.ndarray,
+    consts: np.ndarray,
+) -> tuple[float, float, float, float, float]:
+    """One agent's five terms of one step (``fitness.step_terms``, in ``TERMS`` order) from
+    ``(px, py)`` to ``(cx, cy)`` at step ``t``; ``consts`` as ``add_step_terms``'."""
+    cm, h, zone_bonus, smooth, goal_bonus, time_bonus, steps, crash = consts
+    gx, gy = goal[0] - px, goal[1] - py
+    norm = math.sqrt((0.0 + gx * gx) + gy * gy)
+    dot = (0.0 + (cx - px) * gx) + (cy - py) * gy
+    inside = (cx + h > zone[0]) and (cx - h < zone[2]) and (cy + h > zone[1]) and (cy - h < zone[3])
+    return (
+        cm * (dot / norm if norm > 0 else 0.0),
+        zone_bonus if inside else 0.0,
+        -smooth * abs(out0),
+        (goal_bonus + time_bonus * (steps - float(t))) if arrived else 0.0,
+        crash if collided else 0.0,
+    )
+
+
+@njit(cache=True, nogil=True)
+def batch_step_end(
+    prev: np.ndarray,
+    cur: np.ndarray,
+    out0: np.ndarray,
+    t: np.ndarray,
+    collided: np.ndarray,
+    arrived: np.ndarray,
+    goal: np.ndarray,
+    zone: np.ndarray,
+    consts: np.ndarray,
+    max_steps: int,
+    table: np.ndarray,
+    reward: np.ndarray,
+    returns: np.ndarray,
+    terminated: np.ndarray,
+    truncated: np.ndarray,
+) -> None:
+    """The end of a step of n robots each in its own episode (the vector envs'): ``t`` (n,)
+    counted on, the five terms of each at its own step into ``table`` (5, n), their sum in
+    ``TERMS`` order from zero into ``reward`` (the floats of ``np.add``-ing the rows in turn),
+    added to ``returns``; ``terminated`` (collided or arrived) and ``truncated`` (``max_steps``
+    reached, not terminated)."""
+    for i in range(t.shape[0]):
+        t[i] += 1
+        p, c = prev[i], cur[i]
+        terms = agent_terms(
+            p[0], p[1], c[0], c[1], out0[i], t[i], collided[i], arrived[i], goal, zone, consts
+        )
+        r = 0.0
+        for k in range(5):
+            table[k, i] = 0.0 + terms[k]
+            r += table[k, i]
+        reward[i] = r
+        returns[i] += r
+        terminated[i] = collided[i] or arrived[i]
+        truncated[i] = t[i] >= max_steps and not terminated[i]
 
 
 @njit(cache=True, nogil=True)

@@ -173,3 +173,23 @@ def test_the_envs_terms_are_evolutions_kernel_and_equal_the_numpy_terms() -> Non
             for k, name in enumerate(f.TERMS):
                 assert got[name][i] == want[name][0] == one[k], (name, i)
     assert arrived.any() and collided.any()
+    # the vector envs' step end in one kernel (paper fitness): the same terms, their sum as
+    # numpy adds the rows in turn, the returns, the step count on by one, the episode's end
+    t[5], collided[5], arrived[5] = 900, False, False  # the last step of a 900-step episode
+    got = f.batch_step_terms(prev, cur, out0, t, collided, arrived, goal, zone)
+    steps, returns = t - 1, rng.uniform(-50, 50, n)
+    start_returns = returns.copy()
+    table, reward = np.empty((len(f.TERMS), n)), np.empty(n)
+    terminated, truncated = np.empty(n, bool), np.empty(n, bool)
+    f.batch_step_end(prev, cur, out0, steps, collided, arrived, goal, zone, 900, table, reward,
+                     returns, terminated, truncated)  # fmt: skip
+    want_reward = np.zeros(n)
+    for k, name in enumerate(f.TERMS):
+        np.testing.assert_array_equal(table[k], got[name])
+        np.add(want_reward, got[name], out=want_reward)
+    np.testing.assert_array_equal(reward, want_reward)
+    np.testing.assert_array_equal(returns, start_returns + want_reward)
+    np.testing.assert_array_equal(steps, t)
+    np.testing.assert_array_equal(terminated, collided | arrived)
+    np.testing.assert_array_equal(truncated, (t >= 900) & ~(collided | arrived))
+    assert truncated[5]

@@ -134,8 +134,22 @@ class RobotBatch:
         prev[:] = live.pose
         self.sim.advance(a)  # which refuses actions that are not finite
         self._state = None
+        n = self.n
+        reward, terminated, truncated = (
+            np.empty(n),
+            np.empty(n, dtype=bool),
+            np.empty(n, dtype=bool),
+        )
+        if self._distance is None:  # the paper's fitness: the whole step's end in one kernel
+            table = np.empty((len(fit.TERMS), n))
+            fit.batch_step_end(
+                prev, live.pose, a[:, 0], self.t, live.collided, live.arrived, self._goal,
+                self._zone, self.max_episode_steps, table, reward, self.returns,
+                terminated, truncated,
+            )  # fmt: skip
+            terms = dict(zip(fit.TERMS, table, strict=True))
+            return BatchStep(live, reward, terminated, truncated, terms)
         self.t += 1
-        reward = np.empty(self.n)  # the terms summed in MazeEnv's order: the same floats
         terms = fit.batch_step_terms(
             prev,
             live.pose,
@@ -146,11 +160,11 @@ class RobotBatch:
             self._goal,
             self._zone,
             self._distance,
-            total=reward,
+            total=reward,  # the terms summed in MazeEnv's order: the same floats
         )
         self.returns += reward
-        terminated = live.collided | live.arrived
-        truncated = (self.t >= self.max_episode_steps) & ~terminated
+        np.logical_or(live.collided, live.arrived, out=terminated)
+        np.logical_and(self.t >= self.max_episode_steps, ~terminated, out=truncated)
         return BatchStep(live, reward, terminated, truncated, terms)
 
     def close(self) -> None:
