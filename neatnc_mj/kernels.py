@@ -156,6 +156,23 @@ def keep_until_touch(
 
 
 @njit(cache=True, nogil=True)
+def running_agents(
+    actions: np.ndarray, collided: np.ndarray, arrived: np.ndarray, out: np.ndarray
+) -> int:
+    """The agents still running (neither collided nor arrived) into ``out``'s first entries,
+    their number returned; -1 if an action is not finite."""
+    for v in actions.ravel():
+        if not math.isfinite(v):
+            return -1
+    r = 0
+    for i in range(collided.shape[0]):
+        if not (collided[i] or arrived[i]):
+            out[r] = i
+            r += 1
+    return r
+
+
+@njit(cache=True, nogil=True)
 def settle_step(
     states: np.ndarray,
     sens: np.ndarray,

@@ -299,6 +299,7 @@ class Simulator:
         self._sense_bufs: dict[int, tuple[np.ndarray, ...]] = {}
         """The n-agent sensing's output buffers, by the number of agents sensed."""
         self._empty_movers: dict[int, np.ndarray] = {}
+        self._running_buf = np.empty(self.n_agents, dtype=np.intp)
         self._prev_bufs = [np.empty((r, 2)) for r in range(1, self.n_agents + 1)]
         """The general path's positions before a step, by the number of agents that ran."""
         self._each: tuple[np.ndarray | None, int, np.ndarray | None] = (None, 0, None)
@@ -515,12 +516,12 @@ class Simulator:
         if self._one_path and self._own is None and self.one_robot_path:
             self._step_one(a)
             return
-        if not np.isfinite(a).all():
+        r = kernels.running_agents(a, self._collided, self._arrived, self._running_buf)
+        if r < 0:
             raise ValueError("actions must be finite numbers (got NaN or inf)")
         self._synced = False  # the rollout runs in the one-robot path's data
         k, nm = self.substeps, len(self._phase)
-        running = np.flatnonzero(~(self._collided | self._arrived))
-        r = len(running)
+        running = self._running_buf[:r].copy()
         if self.motion == "kinematic":
             self._step_kinematic(a, running)
             return
