@@ -47,8 +47,15 @@ def export(rev: str, into: Path) -> None:
 
 
 def make(pkg: str, kind: str, maze: str, observation: str, n: int) -> Any:
-    """One env of package ``pkg``: ``vec`` (SB3's ``MazeVecEnv`` of n robots) or ``one``
+    """One env of package ``pkg``: ``vec`` (SB3's ``MazeVecEnv`` of n robots), ``vector``
+    (Gymnasium's native ``MazeVectorEnv``, what ``gym.make_vec`` builds) or ``one``
     (``MazeEnv``), reset with seed 0."""
+    if kind == "vector":
+        env = importlib.import_module(f"{pkg}.envs.vector").MazeVectorEnv(
+            n, maze, observation=observation
+        )
+        env.reset(seed=0)
+        return env
     if kind == "vec":
         env = importlib.import_module(f"{pkg}.envs.vec_env").MazeVecEnv(
             maze, n, observation=observation
@@ -65,9 +72,9 @@ def drive(env: Any, kind: str, acts: np.ndarray) -> tuple[float, list[np.ndarray
     """CPU time of stepping ``env`` through ``acts`` (resets included), and what it returned."""
     got: list[np.ndarray] = []
     t0 = time.process_time()
-    if kind == "vec":
+    if kind in ("vec", "vector"):
         for a in acts:
-            obs, rew, _, _ = env.step(a)
+            obs, rew, *_ = env.step(a)
             got += (obs, rew)
     else:
         for a in acts:
@@ -81,7 +88,7 @@ def drive(env: Any, kind: str, acts: np.ndarray) -> tuple[float, list[np.ndarray
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("rev", help="the git revision to compare with (e.g. HEAD)")
-    p.add_argument("--env", choices=("vec", "one"), default="vec")
+    p.add_argument("--env", choices=("vec", "vector", "one"), default="vec")
     p.add_argument("--maze", default="smaze")
     p.add_argument("--observation", choices=("cells", "radar"), default="cells")
     p.add_argument("--n", type=int, default=8, help="robots of the vector env")
@@ -94,7 +101,7 @@ def main() -> None:
         sys.path.insert(0, tmp)
         envs = {k: make(k, a.env, a.maze, a.observation, a.n) for k in ("neatnc_mj", OTHER)}
         rng = np.random.default_rng(0)
-        shape = (a.block, a.n, 2) if a.env == "vec" else (a.block, 2)
+        shape = (a.block, 2) if a.env == "one" else (a.block, a.n, 2)
         took: dict[str, list[float]] = {k: [] for k in envs}
         for r in range(a.rounds):
             acts = rng.uniform(-1, 1, shape).astype(np.float32)
