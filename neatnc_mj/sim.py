@@ -300,8 +300,8 @@ class Simulator:
         """The n-agent sensing's output buffers, by the number of agents sensed."""
         self._empty_movers: dict[int, np.ndarray] = {}
         self._running_buf = np.empty(self.n_agents, dtype=np.intp)
-        self._prev_bufs = [np.empty((r, 2)) for r in range(1, self.n_agents + 1)]
-        """The general path's positions before a step, by the number of agents that ran."""
+        self._prev_buf = np.empty((self.n_agents, 2))
+        """The general path's positions before a step (the first rows: the agents that ran)."""
         self._each: tuple[np.ndarray | None, int, np.ndarray | None] = (None, 0, None)
         """The shared movers' centres last broadcast to every sensed agent, and the view."""
         ahead = getattr(self.border, "ahead", 0.0) if len(self._mv) else 0.0
@@ -569,7 +569,7 @@ class Simulator:
         self.t += 1
         if not r:
             return
-        prev = self._prev_bufs[r - 1]
+        prev = self._prev_buf[:r]
         # sensordata of substep j is measured at the state before it (the state after j - 1):
         # keep the final state, or the last one before the touch (none if it touched at once)
         span = k * self.model.opt.timestep
