@@ -378,9 +378,9 @@ def add_step_terms(
     collision penalty. numpy's sums of two add from 0.0: so do these."""
     for j in range(idx.shape[0]):
         i = idx[j]
-        p, c = prev[i], cur[i]
+        px, py, cx, cy = prev[i, 0], prev[i, 1], cur[i, 0], cur[i, 1]
         d, z, sm, g, x = agent_terms(
-            p[0], p[1], c[0], c[1], out0[i], t, collided[i], arrived[i], goal, zone, consts
+            px, py, cx, cy, out0[i], t, collided[i], arrived[i], goal, zone, consts
         )
         sums[0, i] += d
         sums[1, i] += z
@@ -444,9 +444,9 @@ def batch_step_end(
     reached, not terminated)."""
     for i in range(t.shape[0]):
         t[i] += 1
-        p, c = prev[i], cur[i]
+        px, py, cx, cy = prev[i, 0], prev[i, 1], cur[i, 0], cur[i, 1]
         terms = agent_terms(
-            p[0], p[1], c[0], c[1], out0[i], t[i], collided[i], arrived[i], goal, zone, consts
+            px, py, cx, cy, out0[i], t[i], collided[i], arrived[i], goal, zone, consts
         )
         r = 0.0
         for k in range(5):

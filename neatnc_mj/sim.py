@@ -274,7 +274,6 @@ class Simulator:
         """Whether each agent is farther than it drives in a step from every wall and mover, as
         its last sensing measured it: its next step alone (the one-robot path, a lone running
         agent) then needs no touch test per substep."""
-        self._no_movers = np.zeros((1, 0, 2))
         self.__dict__.setdefault("_pins", {})
         self._atan_args = np.zeros((2, 2))
         self._one_speed, self._one_angle = np.zeros(1), np.zeros(1)
@@ -299,7 +298,6 @@ class Simulator:
         self._sense_bufs: dict[int, tuple[np.ndarray, ...]] = {}
         """The n-agent sensing's output buffers, by the number of agents sensed."""
         self._empty_movers: dict[int, np.ndarray] = {}
-        self._running_buf = np.empty(self.n_agents, dtype=np.intp)
         self._prev_buf = np.empty((self.n_agents, 2))
         """The general path's positions before a step (the first rows: the agents that ran)."""
         self._each: tuple[np.ndarray | None, int, np.ndarray | None] = (None, 0, None)
@@ -399,7 +397,7 @@ class Simulator:
         out = (buf[:, :, 0], buf[:, :, 1], self._glide_s)
         mover_centres(mv[:, 0], mv[:, 1], mv[:, 3], mv[:, 4], ph, out=out)
 
-    def _no_movers_of(self, n: int) -> np.ndarray:
+    def _no_movers(self, n: int) -> np.ndarray:
         """An empty (n, 0, 2) of mover centres for a maze without movers: read, never written."""
         out = self._empty_movers.get(n)
         if out is None:
@@ -516,12 +514,13 @@ class Simulator:
         if self._one_path and self._own is None and self.one_robot_path:
             self._step_one(a)
             return
-        r = kernels.running_agents(a, self._collided, self._arrived, self._running_buf)
+        running = np.empty(self.n_agents, dtype=np.intp)
+        r = kernels.running_agents(a, self._collided, self._arrived, running)
         if r < 0:
             raise ValueError("actions must be finite numbers (got NaN or inf)")
         self._synced = False  # the rollout runs in the one-robot path's data
         k, nm = self.substeps, len(self._phase)
-        running = self._running_buf[:r].copy()
+        running = running[:r]
         if self.motion == "kinematic":
             self._step_kinematic(a, running)
             return
@@ -859,7 +858,7 @@ class Simulator:
             return
         n, own = len(idx), self._own is not None
         if own and not len(self._mv):
-            movers = each = self._no_movers_of(n)
+            movers = each = self._no_movers(n)
         elif own:
             movers = each = self.mover_positions(self._own[idx])
         else:
@@ -937,7 +936,7 @@ class Simulator:
         operation, in three compiled calls and one ``arctan2`` (the Gymnasium env's every step);
         with ``prev`` (its position before the step) ``_finish_step``'s bookkeeping too."""
         nm = len(self._mv)
-        movers = self._shared_centres()[None] if nm else self._no_movers
+        movers = self._shared_centres()[None] if nm else self._no_movers(1)
         args, speeds = self._atan_args, self._one_speed
         if i == 0:
             idx, poses = self._idx1, self._pose1
