@@ -522,6 +522,52 @@ def sense_poses(
 
 
 @njit(cache=True, nogil=True)
+def settle_sense(
+    states: np.ndarray,
+    sens: np.ndarray,
+    start: np.ndarray,
+    span: float,
+    hit: int,
+    state: np.ndarray,
+    collided: np.ndarray,
+    pose: np.ndarray,
+    prev: np.ndarray,
+    idx: np.ndarray,
+    qpos: int,
+    qvel: int,
+    goal: np.ndarray,
+    walls: np.ndarray,
+    movers: np.ndarray,
+    radii: np.ndarray,
+    reach: float,
+    far_radii: np.ndarray,
+    far: float,
+    poses: np.ndarray,
+    atan_args: np.ndarray,
+    speeds: np.ndarray,
+    near: np.ndarray,
+    clear: np.ndarray,
+) -> int:
+    """The rollout's end and the sensing before ``arctan2`` in one call (the n-agent step's,
+    after the rollout of agents ``idx``): ``settle_step`` (the diverged rollout's index returned,
+    nothing written, when one did), then ``sense_poses``; -1 - the number of agents the
+    broadphase puts near a wall or mover that have not touched one yet (the final-state
+    contact checks due)."""
+    j = settle_step(states, sens, start, span, hit, idx, state, collided, pose, prev)
+    if j >= 0:
+        return j
+    sense_poses(
+        state, idx, qpos, qvel, goal, walls, movers, radii, reach, far_radii, far,
+        poses, atan_args, speeds, near, clear,
+    )  # fmt: skip
+    due = 0
+    for j in range(idx.shape[0]):
+        if near[j] and not collided[idx[j]]:
+            due += 1
+    return -1 - due
+
+
+@njit(cache=True, nogil=True)
 def sense_cells(
     poses: np.ndarray,
     speeds: np.ndarray,
@@ -542,6 +588,49 @@ def sense_cells(
     if spine:
         cells[:, :9] = segments_border(poses, ends, movers, grid, radius)
     return cells
+
+
+@njit(cache=True, nogil=True)
+def finish_sensing(
+    idx: np.ndarray,
+    store: bool,
+    poses: np.ndarray,
+    angles: np.ndarray,
+    speeds: np.ndarray,
+    clear: np.ndarray,
+    pose_out: np.ndarray,
+    speed_out: np.ndarray,
+    clear_out: np.ndarray,
+    spine_cells: bool,
+    goal: np.ndarray,
+    radius: float,
+    v_max: float,
+    ends: np.ndarray,
+    movers: np.ndarray,
+    grid: np.ndarray,
+    cells_out: np.ndarray,
+    run: np.ndarray,
+    prev: np.ndarray,
+    path: np.ndarray,
+    collided: np.ndarray,
+    arrived: np.ndarray,
+    arrive_dist: float,
+    width: float,
+    height: float,
+) -> None:
+    """The n-agent sensing's end in one call: (``store``) ``store_poses``; (``spine_cells``)
+    the ``spine`` model's ``sense_cells`` into rows ``idx`` of ``cells_out``; then
+    ``finish_step`` of the agents ``run`` that stepped (empty: none, after a reset)."""
+    if store:
+        store_poses(idx, poses, angles, speeds, clear, pose_out, speed_out, clear_out)
+    if spine_cells:
+        n = idx.shape[0]
+        cells = sense_cells(
+            poses, speeds, goal, angles[n:], radius, v_max, True, ends, movers, grid
+        )
+        for j in range(n):
+            cells_out[idx[j]] = cells[j]
+    finish_step(run, pose_out, prev, path, collided, arrived, goal, arrive_dist, width, height)
 
 
 @njit(cache=True, nogil=True)

@@ -93,6 +93,8 @@ _DATA_VIEWS = (
     "_pose1",
 )  # fmt: skip
 _CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS
+Rolled = tuple[np.ndarray, np.ndarray, np.ndarray]
+"""What a step's rollout gave: its states and sensordata (r, substeps, ...), its start states."""
 FREE_TRAVEL = 0.1
 """Farther (m) than the robot drives in one control step (at most 3 cm at full speed): a robot
 this far beyond its broadphase reach from every wall and mover cannot touch one in the step."""
@@ -497,7 +499,7 @@ class Simulator:
         self._path[:] = 0.0
         self._collided[:] = False
         self._arrived[:] = False
-        self._sense(np.arange(self.n_agents), np.zeros(self.n_agents, dtype=bool))
+        self._sense(np.arange(self.n_agents))
         return self.state()
 
     def step(self, actions: np.ndarray) -> State:
@@ -568,19 +570,25 @@ class Simulator:
         self.t += 1
         if not r:
             return
-        prev = self._prev_buf[:r]
-        # sensordata of substep j is measured at the state before it (the state after j - 1):
-        # keep the final state, or the last one before the touch (none if it touched at once)
-        span = k * self.model.opt.timestep
+        self._finish_step(running, self._prev_buf[:r], (states, sens, start))
+
+    def _settle(self, running: np.ndarray, prev: np.ndarray, rolled: Rolled) -> None:
+        """The rollout's end alone (``kernels.settle_step``), where the sensing that follows
+        is not the n-agent one that settles in its first kernel."""
+        states, sens, start = rolled
         h, st, hit, pose = self._hit_adr, self._state, self._collided, self._pose
+        span = self._span
         if kernels.settle_step(states, sens, start, span, h, running, st, hit, pose, prev) >= 0:
-            expect = start[:, 0] + span
-            bad = running[~np.isclose(states[:, -1, 0], expect, atol=1e-9)]
-            raise SimulationError(
-                f"MuJoCo diverged (and reset) for agent(s) {bad.tolist()} at control step "
-                f"{self.t} in maze {self.maze.name!r}; try a smaller timestep"
-            )
-        self._finish_step(running, prev)
+            self._diverged(running, rolled)
+
+    def _diverged(self, running: np.ndarray, rolled: Rolled) -> None:
+        """Raise for the agents whose rollout MuJoCo reset (its time is not the step's end)."""
+        states, _, start = rolled
+        bad = running[~np.isclose(states[:, -1, 0], start[:, 0] + self._span, atol=1e-9)]
+        raise SimulationError(
+            f"MuJoCo diverged (and reset) for agent(s) {bad.tolist()} at control step "
+            f"{self.t} in maze {self.maze.name!r}; try a smaller timestep"
+        )
 
     def _step_one(self, a: np.ndarray) -> None:
         """``step`` of a one-robot simulator, operation for operation as the general path:
@@ -720,25 +728,17 @@ class Simulator:
         self._synced = False
         self._finish_step(running, prev)
 
-    def _finish_step(self, running: np.ndarray, prev: np.ndarray) -> None:
-        """Sense the agents that ran, add their path, and mark leaving the arena and arriving."""
+    def _finish_step(
+        self, running: np.ndarray, prev: np.ndarray, rolled: Rolled | None = None
+    ) -> None:
+        """Keep each rollout's state until its touch (``rolled``: the rollout's states,
+        sensordata and start states, if the step ran one), sense the agents that ran, add their
+        path, and mark leaving the arena and arriving (``prev``: their positions before the
+        step, written here when ``rolled``)."""
         t0 = time.perf_counter() if self.profile else 0.0
-        self._sense(running, self._collided[running])
+        self._sense(running, prev, rolled)
         if self.profile:
             self._timed("sensing", t0, len(running))
-        w, h = self._size
-        kernels.finish_step(
-            running,
-            self._pose,
-            prev,
-            self._path,
-            self._collided,
-            self._arrived,
-            self._goal,
-            self._arrive_dist,
-            w,
-            h,
-        )
 
     def reset_agents(
         self, idx: np.ndarray, phases: np.ndarray, perturb_seeds: np.ndarray | None = None
@@ -772,7 +772,7 @@ class Simulator:
         self._path[idx] = 0.0
         self._collided[idx] = False
         self._arrived[idx] = False
-        self._sense(idx, np.zeros(len(idx), dtype=bool))
+        self._sense(idx)
         return self.state()
 
     _AGENT_ARRAYS = (
@@ -826,13 +826,16 @@ class Simulator:
         self._state[i, q : q + 2] = x, y
         self._synced = False
         self._state[i, q + 3 : q + 7] = np.cos(heading / 2), 0.0, 0.0, np.sin(heading / 2)
-        self._sense(np.array([i]), np.zeros(1, dtype=bool))
+        self._sense(np.array([i]))
         return self.state()
 
-    def _sense(self, idx: np.ndarray, known_hit: np.ndarray) -> None:
-        """Pose, speed, final-state contact check, radar and cells for agents ``idx``; then the
+    def _sense(
+        self, idx: np.ndarray, prev: np.ndarray | None = None, rolled: Rolled | None = None
+    ) -> None:
+        """Pose, speed, final-state contact check (for those not touched yet), radar and cells
+        for agents ``idx``; with ``prev``, the end of their step (``_finish_step``); then the
         sensor perturbations, if any."""
-        self._sense_exact(idx, known_hit)
+        self._sense_exact(idx, prev, rolled)
         if self._perturber is not None:
             self._perturb_senses(idx)
 
@@ -850,11 +853,16 @@ class Simulator:
         if radar is not None:
             self._radar[idx] = radar
 
-    def _sense_exact(self, idx: np.ndarray, known_hit: np.ndarray) -> None:
-        """What the sensors measure, unperturbed."""
+    def _sense_exact(self, idx: np.ndarray, prev: np.ndarray | None, rolled: Rolled | None) -> None:
+        """What the sensors measure, unperturbed (and the step's end: ``_sense``): the rollout
+        settled and the poses found in one kernel, numpy's ``arctan2``, the contact checks and
+        ray casts MuJoCo makes, then the cells and the step's bookkeeping in one kernel."""
         fan = self._fan
         if len(idx) == 1 and self._own is None and fan is None:
-            self._sense_one(int(idx[0]), bool(known_hit[0]))
+            if rolled is not None:
+                self._settle(idx, prev, rolled)
+            i = int(idx[0])
+            self._sense_one(i, bool(self._collided[i]), prev)
             return
         n, own = len(idx), self._own is not None
         if own and not len(self._mv):
@@ -874,18 +882,35 @@ class Simulator:
                 np.empty(n, dtype=bool), np.empty(n, dtype=bool),
             )  # fmt: skip
         poses, atan_args, speed, near, clear = bufs
-        kernels.sense_poses(
-            self._state, idx, self._qpos, self._qvel, self._goal, self._walls, each,
-            self._mv_r, _REACH, self._reach_r, self._far,
-            poses, atan_args, speed, near, clear,
+        sense = (
+            self._qpos, self._qvel, self._goal, self._walls, each, self._mv_r, _REACH,
+            self._reach_r, self._far, poses, atan_args, speed, near, clear,
         )  # fmt: skip
+        if rolled is None:
+            kernels.sense_poses(self._state, idx, *sense)
+            due = near.any()
+        else:
+            states, sens, start = rolled
+            st, hit, pose = self._state, self._collided, self._pose
+            j = kernels.settle_sense(
+                states, sens, start, self._span, self._hit_adr, st, hit, pose, prev, idx, *sense
+            )
+            if j >= 0:
+                self._diverged(idx, rolled)
+            due = j < -1
         angles = np.arctan2(atan_args[0], atan_args[1])  # numpy's: headings, goal directions
-        kernels.store_poses(idx, poses, angles, speed, clear, self._pose, self._speed, self._clear)
+        casts, spine = self._casts, self._spine
+        fused = self._want_cells and fan is None and spine is not None
+        """The cells in the last kernel (the ``spine`` model's, from the poses alone)."""
+        stored = bool(casts) or (self._want_cells and not fused)
+        if stored:  # the headings are in ``poses`` before the rays are aimed or cells computed
+            kernels.store_poses(
+                idx, poses, angles, speed, clear, self._pose, self._speed, self._clear
+            )
         m, d, hit = self.model, self._scratch, self._hit_adr
-        casts = self._casts
-        if len(self._mv) and (casts or near.any()):
+        if len(self._mv) and (casts or due):
             self._scratch_views["mocap_pos"][:, 2] = MOVER_HEIGHT / 2
-        for j in np.flatnonzero(near & ~known_hit) if near.any() else ():
+        for j in np.flatnonzero(near & ~self._collided[idx]) if due else ():
             # a touch that began in the step's last substep shows only in the final state
             if len(self._mv):
                 d.mocap_pos[:, :2] = movers[j] if own else movers
@@ -917,19 +942,25 @@ class Simulator:
             self._cells[idx] = navigation_cells(
                 self.border, poses, speed, self._goal, movers, self.sensor_radius, points
             )
-        elif self._want_cells:
-            spine = self._spine
-            ends, grid = spine if spine is not None else self._no_spine
+        ends, grid = spine if spine is not None else self._no_spine
+        if self._want_cells and fan is None:
             if len(self._ahead):  # the movers' coming way too
                 movers = self._seen_movers(movers, idx if own else None)
                 each = movers if own else np.broadcast_to(movers, (n, *movers.shape))
-            cells = kernels.sense_cells(
-                poses, speed, self._goal, angles[n:], self.sensor_radius, V_MAX,
-                spine is not None, ends, each, grid,
-            )  # fmt: skip
-            if spine is None:
+            if not fused:
+                cells = kernels.sense_cells(
+                    poses, speed, self._goal, angles[n:], self.sensor_radius, V_MAX,
+                    False, ends, each, grid,
+                )  # fmt: skip
                 cells[:, cells_mod.BORDER] = self.border.border(poses, movers)
-            self._cells[idx] = cells
+                self._cells[idx] = cells
+        run, before = (idx, prev) if prev is not None else (self._no_idx, self._no_prev)
+        w, h = self._size
+        kernels.finish_sensing(
+            idx, not stored, poses, angles, speed, clear, self._pose, self._speed, self._clear,
+            fused, self._goal, self.sensor_radius, V_MAX, ends, each, grid, self._cells,
+            run, before, self._path, self._collided, self._arrived, self._arrive_dist, w, h,
+        )  # fmt: skip
 
     def _sense_one(self, i: int, known_hit: bool, prev: np.ndarray | None = None) -> None:
         """``_sense`` of one agent with the shared movers and no ray fan, operation for

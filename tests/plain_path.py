@@ -79,6 +79,28 @@ def finish_step(running, pose, prev, path, collided, arrived, goal, arrive_dist,
     arrived[running] = near & ~collided[running]
 
 
+def running_agents(actions, collided, arrived, out) -> int:
+    if not np.isfinite(actions).all():
+        return -1
+    run = np.flatnonzero(~(collided | arrived))
+    out[: len(run)] = run
+    return len(run)
+
+
+def settle_step(states, sens, start, span, hit, running, state, collided, pose, prev) -> int:
+    j = kernels.diverged(states, start, span)
+    if j >= 0:
+        return j
+    prev[:] = pose[running, :2]
+    kernels.keep_until_touch(states, sens, hit, running, state, collided)
+    return -1
+
+
+def store_poses(idx, poses, angles, speeds, clear, pose_out, speed_out, clear_out) -> None:
+    poses[:, 2] = angles[: len(idx)]
+    pose_out[idx], speed_out[idx], clear_out[idx] = poses, speeds, clear
+
+
 def encode_trusted(poses, speeds, goal, radius, v_max=0.30):
     empty = np.zeros((len(poses), 0, 2))
     return cells.encode_batch(poses, speeds, goal, empty, radius=radius, v_max=v_max)
@@ -101,6 +123,32 @@ def sense_poses(
 def sense_cells(poses, speeds, goal, goal_angles, radius, v_max, spine, ends, movers, grid):
     assert not spine  # plain_path gives the border to the model's numpy code
     return encode_trusted(poses, speeds, goal, radius, v_max)
+
+
+def settle_sense(states, sens, start, span, hit, state, collided, pose, prev, idx, *sense) -> int:
+    j = kernels.settle_step(states, sens, start, span, hit, idx, state, collided, pose, prev)
+    if j >= 0:
+        return j
+    kernels.sense_poses(state, idx, *sense)
+    near = sense[-2]
+    return -1 - int((near & ~collided[idx]).sum())
+
+
+def finish_sensing(
+    idx, store, poses, angles, speeds, clear, pose_out, speed_out, clear_out, spine_cells, goal,
+    radius, v_max, ends, movers, grid, cells_out, run, prev, path, collided, arrived,
+    arrive_dist, width, height,
+) -> None:  # fmt: skip
+    if store:
+        kernels.store_poses(idx, poses, angles, speeds, clear, pose_out, speed_out, clear_out)
+    if spine_cells:
+        n = len(idx)
+        cells_out[idx] = kernels.sense_cells(
+            poses, speeds, goal, angles[n:], radius, v_max, True, ends, movers, grid
+        )
+    kernels.finish_step(
+        run, pose_out, prev, path, collided, arrived, goal, arrive_dist, width, height
+    )
 
 
 def one_finish(
@@ -130,6 +178,11 @@ TWINS = {
     "sense_poses": sense_poses,
     "sense_cells": sense_cells,
     "one_finish": one_finish,
+    "running_agents": running_agents,
+    "settle_step": settle_step,
+    "store_poses": store_poses,
+    "settle_sense": settle_sense,
+    "finish_sensing": finish_sensing,
 }
 """The kernels the simulator calls, by name, and their numpy twins."""
 

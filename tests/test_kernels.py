@@ -14,7 +14,9 @@ replaced, which stays as the reference.
 
 from __future__ import annotations
 
+import inspect
 import json
+import re
 import warnings
 from pathlib import Path
 
@@ -25,6 +27,7 @@ from test_popnet import evolved
 
 from neatnc_mj import cells, kernels
 from neatnc_mj import fitness as fit
+from neatnc_mj import sim as sim_mod
 from neatnc_mj.episode import evaluate
 from neatnc_mj.evolve import make_net
 from neatnc_mj.mazegen import resolve_maze
@@ -118,6 +121,13 @@ def test_compiled_episodes_equal_the_numpy_path(
         plain = plain_trajectories(algo, obs, maze)
     assert compiled == plain
     assert sum(plain["collided"]) > 3 and len(set(plain["fitness"])) > 25  # not all alike
+
+
+def test_every_kernel_the_simulator_calls_has_a_numpy_twin() -> None:
+    # a kernel without a twin would run compiled in the "numpy" episodes, and the comparison
+    # above would compare it with itself
+    called = set(re.findall(r"kernels\.(\w+)\(", inspect.getsource(sim_mod)))
+    assert called and called <= set(TWINS), sorted(called - set(TWINS))
 
 
 def test_the_numpy_path_is_the_one_that_runs(monkeypatch: pytest.MonkeyPatch) -> None:
