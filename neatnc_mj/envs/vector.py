@@ -26,7 +26,7 @@ from neatnc_mj.envs.maze_env import step_info
 from neatnc_mj.envs.registration import MAX_EPISODE_STEPS
 from neatnc_mj.maze import Maze
 from neatnc_mj.robot import RADAR_RANGE
-from neatnc_mj.sim import State
+from neatnc_mj.sim import Live, State
 
 
 class MazeVectorEnv(gym.vector.VectorEnv):
@@ -83,9 +83,10 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         self.action_space = batch_space(ACTION_SPACE, num_envs)
         self._autoreset = np.zeros(num_envs, dtype=bool)
 
-    def _infos(self, s: State, terms: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
+    def _infos(self, s: State | Live, terms: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
         """The info a ``SyncVectorEnv`` of ``MazeEnv``s gives: each key with its ``_key``
-        mask, the terms as a dict of arrays (zero for envs that have just reset)."""
+        mask (its arrays copies of ``s``'s), the terms as a dict of arrays (zero for envs that
+        have just reset)."""
         every = np.ones(self.num_envs, dtype=bool)
         n = self.num_envs
         step_terms = {k: np.zeros(n) for k in fit.TERMS} if terms is None else terms
@@ -98,9 +99,9 @@ class MazeVectorEnv(gym.vector.VectorEnv):
             ("path_length", s.path_length),
             ("collided", s.collided),
             ("arrived", s.arrived),
-            ("episode_fitness", self.batch.returns.copy()),
+            ("episode_fitness", self.batch.returns),
         ):
-            info[k], info[f"_{k}"] = v, every
+            info[k], info[f"_{k}"] = v.copy(), every
         return info
 
     def reset(
@@ -128,7 +129,9 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         out = self.batch.step(actions)  # envs due to reset step too; their step is discarded
         obs = self.batch.obs(out.live)
         reward, terminated, truncated = out.reward, out.terminated, out.truncated
-        state, terms = self.batch.state, out.terms  # this step's own: changed in place below
+        # the simulator's own arrays (``_infos`` copies what it keeps), and this step's terms:
+        # changed in place below
+        state, terms = out.live, out.terms
         if self.autoreset_mode == AutoresetMode.SAME_STEP:
             return self._same_step(obs, reward, terminated, truncated, state, terms)
         if self._autoreset.any():
@@ -149,7 +152,7 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         reward: np.ndarray,
         terminated: np.ndarray,
         truncated: np.ndarray,
-        state: State,
+        state: State | Live,
         terms: dict[str, np.ndarray],
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Gymnasium's same-step autoreset: an env whose episode ended this step resets now;
