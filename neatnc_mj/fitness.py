@@ -141,14 +141,18 @@ def batch_step_end(
     returns: np.ndarray,
     terminated: np.ndarray,
     truncated: np.ndarray,
-) -> None:
+    done: np.ndarray,
+    src: np.ndarray,
+    obs: np.ndarray,
+) -> int:
     """The vector envs' step end under the paper's fitness in one compiled call: each robot's
     step count ``t`` on by one, its five terms at that step into ``table`` (5, n; the numbers
-    of ``batch_step_terms``), their sum into ``reward`` and ``returns``, and ``terminated``,
-    ``truncated``."""
-    kernels.batch_step_end(
+    of ``batch_step_terms``), their sum into ``reward`` and ``returns``, ``terminated``,
+    ``truncated`` and ``done``, and its observation ``src`` (n, d) as float32 into ``obs``; the
+    number of robots done returned."""
+    return kernels.batch_step_end(
         prev, cur, out0, t, collided, arrived, goal_pos, zone, _CONSTS, max_steps,
-        table, reward, returns, terminated, truncated,
+        table, reward, returns, terminated, truncated, done, src, obs,
     )  # fmt: skip
 
 

@@ -436,12 +436,17 @@ def batch_step_end(
     returns: np.ndarray,
     terminated: np.ndarray,
     truncated: np.ndarray,
-) -> None:
+    done: np.ndarray,
+    src: np.ndarray,
+    obs: np.ndarray,
+) -> int:
     """The end of a step of n robots each in its own episode (the vector envs'): ``t`` (n,)
     counted on, the five terms of each at its own step into ``table`` (5, n), their sum in
     ``TERMS`` order from zero into ``reward`` (the floats of ``np.add``-ing the rows in turn),
-    added to ``returns``; ``terminated`` (collided or arrived) and ``truncated`` (``max_steps``
-    reached, not terminated)."""
+    added to ``returns``; ``terminated`` (collided or arrived), ``truncated`` (``max_steps``
+    reached, not terminated) and ``done`` (either); the observations ``src`` (n, d) as float32
+    into ``obs`` (numpy's ``astype``'s rounding); the number of robots done returned."""
+    ended = 0
     for i in range(t.shape[0]):
         t[i] += 1
         px, py, cx, cy = prev[i, 0], prev[i, 1], cur[i, 0], cur[i, 1]
@@ -456,6 +461,11 @@ def batch_step_end(
         returns[i] += r
         terminated[i] = collided[i] or arrived[i]
         truncated[i] = t[i] >= max_steps and not terminated[i]
+        done[i] = terminated[i] or truncated[i]
+        ended += done[i]
+        for k in range(src.shape[1]):
+            obs[i, k] = np.float32(src[i, k])
+    return ended
 
 
 @njit(cache=True, nogil=True)

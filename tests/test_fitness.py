@@ -180,9 +180,11 @@ def test_the_envs_terms_are_evolutions_kernel_and_equal_the_numpy_terms() -> Non
     steps, returns = t - 1, rng.uniform(-50, 50, n)
     start_returns = returns.copy()
     table, reward = np.empty((len(f.TERMS), n)), np.empty(n)
-    terminated, truncated = np.empty(n, bool), np.empty(n, bool)
-    f.batch_step_end(prev, cur, out0, steps, collided, arrived, goal, zone, 900, table, reward,
-                     returns, terminated, truncated)  # fmt: skip
+    terminated, truncated, done = np.empty(n, bool), np.empty(n, bool), np.empty(n, bool)
+    src = rng.uniform(-1, 1, (n, 21)) / 3.0  # the observations as float64 (thirds: not exact)
+    obs = np.empty((n, 21), np.float32)
+    ended = f.batch_step_end(prev, cur, out0, steps, collided, arrived, goal, zone, 900, table,
+                             reward, returns, terminated, truncated, done, src, obs)  # fmt: skip
     want_reward = np.zeros(n)
     for k, name in enumerate(f.TERMS):
         np.testing.assert_array_equal(table[k], got[name])
@@ -193,3 +195,6 @@ def test_the_envs_terms_are_evolutions_kernel_and_equal_the_numpy_terms() -> Non
     np.testing.assert_array_equal(terminated, collided | arrived)
     np.testing.assert_array_equal(truncated, (t >= 900) & ~(collided | arrived))
     assert truncated[5]
+    np.testing.assert_array_equal(done, terminated | truncated)
+    assert ended == done.sum() > 0
+    np.testing.assert_array_equal(obs, src.astype(np.float32))

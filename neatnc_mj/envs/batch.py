@@ -10,7 +10,7 @@ once (same-step), Gymnasium's ``MazeVectorEnv`` on the next step.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from gymnasium import spaces
@@ -25,18 +25,28 @@ from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Live, Simulator, State
 
 
-@dataclass(frozen=True)
-class BatchStep:
-    """What one step of every robot gave (arrays of n)."""
+class BatchStep(NamedTuple):
+    """What one step of every robot gave (arrays of n, fresh every step)."""
 
     live: Live
     """The simulator's own arrays after the step (read now; ``RobotBatch.state`` is a copy)."""
+    obs: np.ndarray
+    """(n, d) float32 observations after the step."""
     reward: np.ndarray
     """float64, the terms summed in ``MazeEnv``'s order (so the floats are the same)."""
     terminated: np.ndarray
     truncated: np.ndarray
-    terms: dict[str, np.ndarray]
-    """The step's five fitness terms (``MazeEnv``'s ``info["terms"]``), arrays of n."""
+    done: np.ndarray
+    """Terminated or truncated."""
+    ended: int
+    """How many robots are done."""
+    table: np.ndarray
+    """(5, n) the step's five fitness terms, in ``fitness.TERMS`` order."""
+
+    @property
+    def terms(self) -> dict[str, np.ndarray]:
+        """The step's terms by name (``MazeEnv``'s ``info["terms"]``): the rows of ``table``."""
+        return dict(zip(fit.TERMS, self.table, strict=True))
 
 
 def observation_space(observation: str) -> spaces.Box:
@@ -134,21 +144,19 @@ class RobotBatch:
         prev[:] = live.pose
         self.sim.advance(a)  # which refuses actions that are not finite
         self._state = None
-        n = self.n
-        reward, terminated, truncated = (
-            np.empty(n),
-            np.empty(n, dtype=bool),
-            np.empty(n, dtype=bool),
-        )
+        n, k = self.n, len(fit.TERMS)
+        out = np.empty((k + 1, n))  # the terms' rows, then the reward
+        table, reward = out[:k], out[k]
+        terminated, truncated, done = np.empty((3, n), dtype=bool)
+        src = getattr(live, self.observation)
+        obs = np.empty(src.shape, dtype=np.float32)
         if self._distance is None:  # the paper's fitness: the whole step's end in one kernel
-            table = np.empty((len(fit.TERMS), n))
-            fit.batch_step_end(
+            ended = fit.batch_step_end(
                 prev, live.pose, a[:, 0], self.t, live.collided, live.arrived, self._goal,
                 self._zone, self.max_episode_steps, table, reward, self.returns,
-                terminated, truncated,
+                terminated, truncated, done, src, obs,
             )  # fmt: skip
-            terms = dict(zip(fit.TERMS, table, strict=True))
-            return BatchStep(live, reward, terminated, truncated, terms)
+            return BatchStep(live, obs, reward, terminated, truncated, done, ended, table)
         self.t += 1
         terms = fit.batch_step_terms(
             prev,
@@ -162,10 +170,14 @@ class RobotBatch:
             self._distance,
             total=reward,  # the terms summed in MazeEnv's order: the same floats
         )
+        for row, name in zip(table, fit.TERMS, strict=True):
+            row[:] = terms[name]
         self.returns += reward
         np.logical_or(live.collided, live.arrived, out=terminated)
         np.logical_and(self.t >= self.max_episode_steps, ~terminated, out=truncated)
-        return BatchStep(live, reward, terminated, truncated, terms)
+        np.logical_or(terminated, truncated, out=done)
+        obs[:] = src
+        return BatchStep(live, obs, reward, terminated, truncated, done, int(done.sum()), table)
 
     def close(self) -> None:
         self.sim.close()

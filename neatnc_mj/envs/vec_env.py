@@ -74,10 +74,10 @@ class MazeVecEnv(VecEnv):
         a, self._actions = self._actions, None
         b = self.batch
         out = b.step(a)
-        s = out.live
-        dones = out.terminated | out.truncated
-        obs = b.obs(s)
+        s, obs, dones = out.live, out.obs, out.done
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        if not out.ended:
+            return obs, out.reward.astype(np.float32), dones, infos
         ended = np.flatnonzero(dones)
         for i in ended:
             infos[i] = {
@@ -92,8 +92,7 @@ class MazeVecEnv(VecEnv):
                 "collided": bool(s.collided[i]),
                 "path_length": float(s.path_length[i]),
             }
-        if len(ended):
-            obs[ended] = b.obs(b.reset(ended))[ended]
+        obs[ended] = b.obs(b.reset(ended))[ended]
         return obs, out.reward.astype(np.float32), dones, infos
 
     def get_images(self) -> list[np.ndarray | None]:

@@ -127,8 +127,7 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         self, actions: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         out = self.batch.step(actions)  # envs due to reset step too; their step is discarded
-        obs = self.batch.obs(out.live)
-        reward, terminated, truncated = out.reward, out.terminated, out.truncated
+        obs, reward, terminated, truncated = out.obs, out.reward, out.terminated, out.truncated
         # the simulator's own arrays (``_infos`` copies what it keeps), and this step's terms:
         # changed in place below
         state, terms = out.live, out.terms
