@@ -21,12 +21,18 @@ from gymnasium.vector.utils import batch_space
 
 from neatnc_mj import fitness as fit
 from neatnc_mj.border import DEFAULT_CELLS
-from neatnc_mj.envs.batch import ACTION_SPACE, RobotBatch, observation_space
+from neatnc_mj.envs.batch import ACTION_SPACE, BatchStep, RobotBatch, observation_space
 from neatnc_mj.envs.maze_env import step_info
 from neatnc_mj.envs.registration import MAX_EPISODE_STEPS
 from neatnc_mj.maze import Maze
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Live, State
+
+_TERM_KEYS = tuple((k, f"_{k}") for k in fit.TERMS)
+_INFO_KEYS = tuple(
+    (k, f"_{k}") for k in ("pose", "speed", "path_length", "collided", "arrived", "episode_fitness")
+)
+"""The info's keys with their masks' (``SyncVectorEnv``'s), in its order."""
 
 
 class MazeVectorEnv(gym.vector.VectorEnv):
@@ -82,26 +88,23 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(ACTION_SPACE, num_envs)
         self._autoreset = np.zeros(num_envs, dtype=bool)
+        """The envs whose episode ended last step (reset in this one, next-step mode)."""
+        self._due = 0
+        """How many they are."""
 
-    def _infos(self, s: State | Live, terms: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
+    def _infos(self, s: State | Live, table: np.ndarray | None = None) -> dict[str, Any]:
         """The info a ``SyncVectorEnv`` of ``MazeEnv``s gives: each key with its ``_key``
-        mask (its arrays copies of ``s``'s), the terms as a dict of arrays (zero for envs that
-        have just reset)."""
+        mask (its arrays copies of ``s``'s), the terms (``table``'s rows; zero for envs that
+        have just reset) as a dict of arrays."""
         every = np.ones(self.num_envs, dtype=bool)
-        n = self.num_envs
-        step_terms = {k: np.zeros(n) for k in fit.TERMS} if terms is None else terms
-        info: dict[str, Any] = {"terms": {}, "_terms": every}
-        for k in fit.TERMS:  # each its own array (the step's are rows of a fresh table)
-            info["terms"][k], info["terms"][f"_{k}"] = step_terms[k], every
-        for k, v in (
-            ("pose", s.pose),
-            ("speed", s.speed),
-            ("path_length", s.path_length),
-            ("collided", s.collided),
-            ("arrived", s.arrived),
-            ("episode_fitness", self.batch.returns),
-        ):
-            info[k], info[f"_{k}"] = v.copy(), every
+        rows = np.zeros((len(fit.TERMS), self.num_envs)) if table is None else table
+        terms: dict[str, np.ndarray] = {}
+        for (k, mask), row in zip(_TERM_KEYS, rows, strict=True):  # rows of a fresh table
+            terms[k], terms[mask] = row, every
+        info: dict[str, Any] = {"terms": terms, "_terms": every}
+        arrays = (s.pose, s.speed, s.path_length, s.collided, s.arrived, self.batch.returns)
+        for (k, mask), v in zip(_INFO_KEYS, arrays, strict=True):
+            info[k], info[mask] = v.copy(), every
         return info
 
     def reset(
@@ -120,55 +123,49 @@ class MazeVectorEnv(gym.vector.VectorEnv):
             if s is not None:
                 self.batch.seed(i, s)
         state = self.batch.reset(np.arange(self.num_envs))
-        self._autoreset[:] = False
+        self._autoreset, self._due = np.zeros(self.num_envs, dtype=bool), 0
         return self.batch.obs(state), self._infos(state)
 
     def step(
         self, actions: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         out = self.batch.step(actions)  # envs due to reset step too; their step is discarded
-        obs, reward, terminated, truncated = out.obs, out.reward, out.terminated, out.truncated
-        # the simulator's own arrays (``_infos`` copies what it keeps), and this step's terms:
-        # changed in place below
-        state, terms = out.live, out.terms
         if self.autoreset_mode == AutoresetMode.SAME_STEP:
-            return self._same_step(obs, reward, terminated, truncated, state, terms)
-        if self._autoreset.any():
+            return self._same_step(out)
+        obs, reward, terminated, truncated = out.obs, out.reward, out.terminated, out.truncated
+        # the simulator's own arrays (``_infos`` copies what it keeps), this step's terms
+        state, table, done = out.live, out.table, out.done
+        due = out.ended
+        if self._due:
             again = np.flatnonzero(self._autoreset)
-            for v in terms.values():
-                v[again] = 0.0
+            table[:, again] = 0.0
             state = self.batch.reset(again)
             obs[again] = self.batch.obs(state)[again]
             reward[again] = 0.0
-            terminated[again] = False
-            truncated[again] = False
-        self._autoreset = terminated | truncated
-        return obs, reward, terminated, truncated, self._infos(state, terms)
+            terminated[again] = truncated[again] = done[again] = False
+            due = int(np.count_nonzero(done))
+        self._autoreset, self._due = done, due
+        return obs, reward, terminated, truncated, self._infos(state, table)
 
     def _same_step(
-        self,
-        obs: np.ndarray,
-        reward: np.ndarray,
-        terminated: np.ndarray,
-        truncated: np.ndarray,
-        state: State | Live,
-        terms: dict[str, np.ndarray],
+        self, out: BatchStep
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Gymnasium's same-step autoreset: an env whose episode ended this step resets now;
         its last observation and info go in ``info["final_obs"]`` and ``info["final_info"]``
         (built by Gymnasium's own ``_add_info``, as ``SyncVectorEnv`` builds them)."""
-        ended = np.flatnonzero(terminated | truncated)
+        obs, state, table = out.obs, out.live, out.table
+        ended = np.flatnonzero(out.done) if out.ended else ()
         infos: dict[str, Any] = {}
         for i in ended:
-            named = {k: float(terms[k][i]) for k in fit.TERMS}
+            named = {k: float(table[j, i]) for j, k in enumerate(fit.TERMS)}
             last = step_info(state, i, named, float(self.batch.returns[i]))
             infos = self._add_info(infos, {"final_obs": obs[i].copy(), "final_info": last}, i)
         if len(ended):
-            for v in terms.values():
-                v[ended] = 0.0
+            table[:, ended] = 0.0
             state = self.batch.reset(ended)
             obs[ended] = self.batch.obs(state)[ended]
-        return obs, reward, terminated, truncated, {**infos, **self._infos(state, terms)}
+        info = {**infos, **self._infos(state, table)}
+        return obs, out.reward, out.terminated, out.truncated, info
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """One frame per env (``render_mode="rgb_array"``)."""
