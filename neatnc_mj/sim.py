@@ -303,7 +303,7 @@ class Simulator:
         self._prev_buf = np.empty((self.n_agents, 2))
         """The general path's positions before a step (the first rows: the agents that ran)."""
         self._each: tuple[np.ndarray | None, int, np.ndarray | None] = (None, 0, None)
-        """The shared movers' centres last broadcast to every sensed agent, and the view."""
+        """The shared movers' centres last repeated for every sensed agent, and the copy."""
         ahead = getattr(self.border, "ahead", 0.0) if len(self._mv) else 0.0
         self._ahead = np.arange(1.0, round(ahead / CONTROL_DT) + 1)
         """The coming control steps whose mover positions the cells see too (``spine:ahead``)."""
@@ -405,6 +405,16 @@ class Simulator:
         if out is None:
             out = self._empty_movers[n] = np.empty((n, 0, 2))
         return out
+
+    def _every_agent(self, movers: np.ndarray, n: int) -> np.ndarray:
+        """The shared ``movers`` (M, 2) as every one of ``n`` agents' (n, M, 2), a C-contiguous
+        copy as the agents' own are (so the sensing kernels compile once for both), kept while
+        the centres stay the same: read, never written."""
+        last, ln, each = self._each
+        if last is not movers or ln != n:
+            each = np.repeat(movers[None], n, axis=0)
+            self._each = (movers, n, each)
+        return each
 
     def _seen_movers(self, movers: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
         """The mover points the border cells see: ``movers``, the centres now ((nm, 2) shared,
@@ -871,10 +881,7 @@ class Simulator:
             movers = each = self.mover_positions(self._own[idx])
         else:
             movers = self._shared_centres()
-            last, ln, each = self._each
-            if last is not movers or ln != n:
-                each = np.broadcast_to(movers, (n, *movers.shape))
-                self._each = (movers, n, each)
+            each = self._every_agent(movers, n)
         bufs = self._sense_bufs.get(n)
         if bufs is None:
             bufs = self._sense_bufs[n] = (
@@ -923,14 +930,14 @@ class Simulator:
         if casts:
             # the rays see walls and movers only, never the robot: only the movers need placing
             rays = [(c, *c.prepare(poses)) for c in casts]
+            apart = own and len(self._mv)  # each agent's own movers placed before its casts
             if len(self._mv) and not own:
                 d.mocap_pos[:, :2] = movers
-            if not own:
+            if not apart:
                 mujoco.mj_kinematics(m, d)
             for j in range(len(idx)):
-                if own:
-                    if len(self._mv):
-                        d.mocap_pos[:, :2] = movers[j]
+                if apart:
+                    d.mocap_pos[:, :2] = movers[j]
                     mujoco.mj_kinematics(m, d)
                 for c, vec, pnt, dist in rays:
                     c.cast_one(d, pnt[j], vec[j], dist[j])
@@ -946,7 +953,7 @@ class Simulator:
         if self._want_cells and fan is None:
             if len(self._ahead):  # the movers' coming way too
                 movers = self._seen_movers(movers, idx if own else None)
-                each = movers if own else np.broadcast_to(movers, (n, *movers.shape))
+                each = movers if own else self._every_agent(movers, n)
             if not fused:
                 cells = kernels.sense_cells(
                     poses, speed, self._goal, angles[n:], self.sensor_radius, V_MAX,
