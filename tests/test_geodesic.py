@@ -118,11 +118,13 @@ def test_the_envs_reward_with_the_geodesic_fitness() -> None:
     for _ in range(30):
         a = rng.uniform(-1, 1, 2)
         before = env.state.pose[0, :2].copy()
-        _, reward, done, _, info = env.step(a)
+        obs, reward, done, _, info = env.step(a)
         step = batch.step(a[None])
         want = 100 * (f(before[None]) - f(env.state.pose[:1, :2]))[0]
         assert info["terms"]["displacement"] == pytest.approx(want, abs=1e-9)
         assert step.reward[0] == reward  # the vector envs' reward is the same code
+        assert {k: float(v[0]) for k, v in step.terms.items()} == info["terms"]
+        assert np.array_equal(step.obs[0], obs) and step.done[0] == done == (step.ended == 1)
         moved += abs(want)
         if done:
             break
