@@ -543,33 +543,18 @@ def settle_sense(
     pose: np.ndarray,
     prev: np.ndarray,
     idx: np.ndarray,
-    qpos: int,
-    qvel: int,
-    goal: np.ndarray,
-    walls: np.ndarray,
-    movers: np.ndarray,
-    radii: np.ndarray,
-    reach: float,
-    far_radii: np.ndarray,
-    far: float,
-    poses: np.ndarray,
-    atan_args: np.ndarray,
-    speeds: np.ndarray,
-    near: np.ndarray,
-    clear: np.ndarray,
+    *sense: object,
 ) -> int:
     """The rollout's end and the sensing before ``arctan2`` in one call (the n-agent step's,
     after the rollout of agents ``idx``): ``settle_step`` (the diverged rollout's index returned,
-    nothing written, when one did), then ``sense_poses``; -1 - the number of agents the
-    broadphase puts near a wall or mover that have not touched one yet (the final-state
-    contact checks due)."""
+    nothing written, when one did), then ``sense_poses`` with the arguments ``sense`` (its own
+    after ``state, idx``); -1 - the number of agents the broadphase puts near a wall or mover
+    that have not touched one yet (the final-state contact checks due)."""
     j = settle_step(states, sens, start, span, hit, idx, state, collided, pose, prev)
     if j >= 0:
         return j
-    sense_poses(
-        state, idx, qpos, qvel, goal, walls, movers, radii, reach, far_radii, far,
-        poses, atan_args, speeds, near, clear,
-    )  # fmt: skip
+    sense_poses(state, idx, *sense)
+    near = sense[12]  # sense_poses' near
     due = 0
     for j in range(idx.shape[0]):
         if near[j] and not collided[idx[j]]:

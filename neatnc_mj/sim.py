@@ -622,13 +622,13 @@ class Simulator:
             a0, a1 = pt.delayed(a, self._idx1)[0].tolist()
             m = pt.models[0]
         prev = self._pose[:1, :2].copy()
-        touched = self._physics_lone(0, a0, a1, m, bool(self._clear[0]), self._synced)
+        self._physics_lone(0, a0, a1, m, bool(self._clear[0]), self._synced)  # sets _collided
         self._synced = True
         if self._fan is not None:  # the ray fan's cells: the general path's sensing
             self._finish_step(self._idx1, prev)
             return
         t0 = time.perf_counter() if self.profile else 0.0
-        self._sense_one(0, touched >= 0, prev)
+        self._sense_one(0, prev)
         if pt is not None:
             self._perturb_senses(self._idx1)
         if self.profile:
@@ -872,7 +872,7 @@ class Simulator:
             if rolled is not None:
                 self._settle(idx, prev, rolled)
             i = int(idx[0])
-            self._sense_one(i, bool(self._collided[i]), prev)
+            self._sense_one(i, prev)
             return
         n, own = len(idx), self._own is not None
         if own and not len(self._mv):
@@ -907,8 +907,8 @@ class Simulator:
             due = j < -1
         angles = np.arctan2(atan_args[0], atan_args[1])  # numpy's: headings, goal directions
         casts, spine = self._casts, self._spine
+        # the cells in the last kernel: the ``spine`` model's, from the poses alone
         fused = self._want_cells and fan is None and spine is not None
-        """The cells in the last kernel (the ``spine`` model's, from the poses alone)."""
         stored = bool(casts) or (self._want_cells and not fused)
         if stored:  # the headings are in ``poses`` before the rays are aimed or cells computed
             kernels.store_poses(
@@ -969,7 +969,7 @@ class Simulator:
             run, before, self._path, self._collided, self._arrived, self._arrive_dist, w, h,
         )  # fmt: skip
 
-    def _sense_one(self, i: int, known_hit: bool, prev: np.ndarray | None = None) -> None:
+    def _sense_one(self, i: int, prev: np.ndarray | None = None) -> None:
         """``_sense`` of one agent with the shared movers and no ray fan, operation for
         operation, in three compiled calls and one ``arctan2`` (the Gymnasium env's every step);
         with ``prev`` (its position before the step) ``_finish_step``'s bookkeeping too."""
@@ -994,7 +994,7 @@ class Simulator:
         if nm:
             v["mocap_pos"][:, 2] = MOVER_HEIGHT / 2
             v["mocap_pos"][:, :2] = movers[0]
-        if near and not known_hit:
+        if near and not self._collided[i]:  # a touch the step found needs no second check
             mujoco.mj_setState(m, d, self._state[i], _STATE)
             mujoco.mj_kinematics(m, d)
             mujoco.mj_collision(m, d)

@@ -130,7 +130,7 @@ def settle_sense(states, sens, start, span, hit, state, collided, pose, prev, id
     if j >= 0:
         return j
     kernels.sense_poses(state, idx, *sense)
-    near = sense[-2]
+    near = sense[12]  # sense_poses' near
     return -1 - int((near & ~collided[idx]).sum())
 
 
