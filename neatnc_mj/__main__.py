@@ -2,6 +2,6 @@
 
 import sys
 
-from neatnc_mj.cli import main
+from neatnc_mj.cli.main import main
 
 sys.exit(main())

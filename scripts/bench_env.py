@@ -28,11 +28,11 @@ import neatnc_mj  # noqa: F401  (registers the ids)
 from neatnc_mj.envs import MazeEnv
 from neatnc_mj.envs.registration import ENV_IDS, MAX_EPISODE_STEPS
 from neatnc_mj.envs.vec_env import MazeVecEnv
-from neatnc_mj.mazegen import resolve_maze
-from neatnc_mj.robot import commands, wheel_speeds
-from neatnc_mj.sim import STATE_SPEC as STATE
-from neatnc_mj.sim import Simulator
-from neatnc_mj.world import MOVER_HEIGHT
+from neatnc_mj.physics.simulator import STATE_SPEC as STATE
+from neatnc_mj.physics.simulator import Simulator
+from neatnc_mj.world.mazegen import resolve_maze
+from neatnc_mj.world.mjcf import MOVER_HEIGHT
+from neatnc_mj.world.robot import commands, wheel_speeds
 
 VEC_ENVS = 8
 

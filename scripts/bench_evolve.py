@@ -18,7 +18,8 @@ slower worker (imbalance), sending genomes and results (transfer), and the worke
 above their share of one worker's (contention: the machine's own, which the ceiling measures, and
 the cost of two simulators stepping half the population each instead of one all of it); with a
 per-worker profile of the run's longest generation (with the running robots each worker handed
-on to one that had finished its chunk, or took, ``neatnc_mj/handoff.py``; its wait for them is
+on to one that had finished its chunk, or took, ``neatnc_mj/algos/neat/handoff.py``; its wait for
+them is
 not busy time):
 
     python scripts/bench_evolve.py [--maze smaze] [--algo neat-nc] [--workers 2] [--repeats 3]
@@ -39,15 +40,15 @@ from typing import Any
 import mujoco
 from mujoco import rollout
 
-from neatnc_mj import evolve as evolve_mod
-from neatnc_mj.evolve import WORKER_START, GenerationTime, Progress, RunSpec, evolve
+from neatnc_mj.algos.neat import evolve as evolve_mod
+from neatnc_mj.algos.neat.evolve import WORKER_START, GenerationTime, Progress, RunSpec, evolve
 
 _FIRST_USE = """
 import time
 t0 = time.perf_counter()
 import numpy as np
-from neatnc_mj.mazegen import resolve_maze
-from neatnc_mj.sim import Simulator
+from neatnc_mj.world.mazegen import resolve_maze
+from neatnc_mj.physics.simulator import Simulator
 t1 = time.perf_counter()
 with Simulator(resolve_maze("smaze"), 2) as sim:
     sim.reset()
@@ -133,8 +134,8 @@ def bare_physics(steps: int) -> float:
     """Seconds for ``steps`` bare ``mj_step`` of the robot in the S maze (in a worker)."""
     import mujoco
 
-    from neatnc_mj.mazegen import resolve_maze
-    from neatnc_mj.world import build_model
+    from neatnc_mj.world.mazegen import resolve_maze
+    from neatnc_mj.world.mjcf import build_model
 
     m = build_model(resolve_maze("smaze"))
     d = mujoco.MjData(m)
@@ -175,7 +176,7 @@ def concurrent_runs(spec: RunSpec, jobs: int) -> float:
 
 
 def _ready(_: int) -> int:
-    import neatnc_mj.evolve  # noqa: F401  (what a worker imports for its first task)
+    import neatnc_mj.algos.neat.evolve  # noqa: F401  (what a worker imports for its first task)
 
     return os.getpid()
 

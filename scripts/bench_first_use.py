@@ -21,8 +21,8 @@ import gymnasium as gym
 import numpy as np
 import neatnc_mj  # noqa: F401
 from neatnc_mj.envs.vec_env import MazeVecEnv
-from neatnc_mj.mazegen import resolve_maze
-from neatnc_mj.sim import Simulator
+from neatnc_mj.world.mazegen import resolve_maze
+from neatnc_mj.physics.simulator import Simulator
 t1 = time.perf_counter()
 for maze, env_id in (("smaze", "NeatNC/SMaze-v0"), ("dynamic", "NeatNC/Dynamic-v0")):
     for obs in ("cells", "radar"):

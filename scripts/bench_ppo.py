@@ -17,9 +17,9 @@ import time
 
 import numpy as np
 
+from neatnc_mj.algos.ppo.train import PPOSpec, train_ppo
 from neatnc_mj.envs import MazeEnv
 from neatnc_mj.envs.vec_env import MazeVecEnv
-from neatnc_mj.ppo import PPOSpec, train_ppo
 
 PAPER_STEPS_PER_S = 500_000 / 1489.49
 
@@ -69,7 +69,7 @@ def main() -> None:
     a = p.parse_args()
     counts = [int(x) for x in a.envs.split(",")]
     if a.threads:
-        from neatnc_mj import ppo
+        from neatnc_mj.algos.ppo import train as ppo
 
         for th in [int(x) for x in a.threads.split(",")]:
             ppo.TRAIN_THREADS = th

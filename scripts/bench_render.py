@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from neatnc_mj import render as R
-from neatnc_mj.episode import Trace
-from neatnc_mj.maze import Maze
-from neatnc_mj.mazegen import resolve_maze
+from neatnc_mj.task.episode import Trace
+from neatnc_mj.viz import render as R
+from neatnc_mj.world.maze import Maze
+from neatnc_mj.world.mazegen import resolve_maze
 
 EPISODE = 1000
 

@@ -23,8 +23,8 @@ import time
 
 import numpy as np
 
-from neatnc_mj.maze import PAPER_MAZES, paper_maze
-from neatnc_mj.sim import Simulator
+from neatnc_mj.physics.simulator import Simulator
+from neatnc_mj.world.maze import PAPER_MAZES, paper_maze
 
 
 def bench(

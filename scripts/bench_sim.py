@@ -11,8 +11,8 @@ import time
 import mujoco
 import numpy as np
 
-from neatnc_mj.mazegen import resolve_maze
-from neatnc_mj.sim import Simulator
+from neatnc_mj.physics.simulator import Simulator
+from neatnc_mj.world.mazegen import resolve_maze
 
 
 def main() -> None:

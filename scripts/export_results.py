@@ -28,7 +28,7 @@ DROP = {"checkpoint.pkl", "checkpoint.zip", "winner.pkl", ".lock"}
 def _copy(src: Path, dst: Path, data: bytes | None = None) -> int:
     """Copy ``src`` (or write ``data``) to ``dst`` atomically: a kill leaves the old file or the
     new one, never a truncated one. The bytes written."""
-    from neatnc_mj.io import write_atomic
+    from neatnc_mj.core.io import write_atomic
 
     body = src.read_bytes() if data is None else data
     write_atomic(dst, body)
@@ -39,7 +39,7 @@ def export(src: Path, dst: Path, models: str = "all") -> tuple[int, int]:
     """Copy ``src`` into ``dst`` (PPO models: ``all`` or the ``best`` runs'); return (rows,
     bytes) copied. Rows that ``neatnc report`` skips (bad names or types) are skipped here too,
     with the same warning; PPO models lose their pickled bytes (``ppo.strip_pickles``)."""
-    from neatnc_mj.report import best_runs, load_rows
+    from neatnc_mj.studies.report import best_runs, load_rows
 
     if not (src / "rows").is_dir():
         raise SystemExit(f"export_results: {src} has no rows/: give a `neatnc experiment` folder")
@@ -66,7 +66,7 @@ def export(src: Path, dst: Path, models: str = "all") -> tuple[int, int]:
             if f.is_symlink() or not f.is_file() or f.name in DROP:
                 continue
             if f.name == "model.zip":
-                from neatnc_mj.ppo import strip_pickles
+                from neatnc_mj.algos.ppo.train import strip_pickles
 
                 try:
                     data = strip_pickles(f.read_bytes())
@@ -91,9 +91,9 @@ def main() -> None:
     p.add_argument("dst", type=Path, help="where the copy goes (created or updated)")
     p.add_argument("--models", choices=("all", "best"), default="all", help="PPO models to keep")
     args = p.parse_args()
-    import neatnc_mj.io  # noqa: F401  (imported before a kill can land inside an import)
-    import neatnc_mj.ppo  # noqa: F401
-    import neatnc_mj.report  # noqa: F401
+    import neatnc_mj.algos.ppo.train  # noqa: F401
+    import neatnc_mj.core.io  # noqa: F401  (imported before a kill can land inside an import)
+    import neatnc_mj.studies.report  # noqa: F401
 
     signal.signal(signal.SIGTERM, _terminate)  # `kill` ends it as Ctrl-C: no temporary files
     try:

@@ -29,7 +29,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from neatnc_mj.io import write_atomic
+from neatnc_mj.core.io import write_atomic
 
 PY = [sys.executable, "-m", "neatnc_mj"]
 TINY = ["--generations", "3", "--pop", "6", "--workers", "1", "--quiet"]

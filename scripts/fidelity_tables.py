@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from neatnc_mj.io import write_atomic
-from neatnc_mj.report import PAPER_TABLE
+from neatnc_mj.core.io import write_atomic
+from neatnc_mj.studies.report import PAPER_TABLE
 
 PAPER_RUNS = 30
 BEGIN, END = "<!-- tables:begin -->", "<!-- tables:end -->"

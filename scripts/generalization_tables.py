@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from neatnc_mj.evaluate import success_interval
+from neatnc_mj.studies.evaluate import success_interval
 
 LABELS = {"neat-nc": "NEAT-NC (cells)", "neat": "NEAT (radar)", "ppo-radar": "PPO (radar)"}
 LABELS["ppo-cells"] = "PPO (cells)"
@@ -159,10 +159,10 @@ def tables(runs: dict[str, list]) -> str:
 
 def pictures(runs: dict[str, list], out: Path, n: int = 6) -> list[Path]:
     """The ``n`` best and ``n`` worst held-out episodes of each algorithm's best run."""
-    from neatnc_mj.evaluate import evaluate_run
-    from neatnc_mj.mazegen import maze_set
-    from neatnc_mj.mazeplot import grid_png
-    from neatnc_mj.runfolder import load_run
+    from neatnc_mj.runs.folder import load_run
+    from neatnc_mj.studies.evaluate import evaluate_run
+    from neatnc_mj.viz.mazeplot import grid_png
+    from neatnc_mj.world.mazegen import maze_set
 
     written = []
     out.mkdir(parents=True, exist_ok=True)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from neatnc_mj.maze import PAPER_MAZES, paper_maze
-from neatnc_mj.world import world_xml
+from neatnc_mj.world.maze import PAPER_MAZES, paper_maze
+from neatnc_mj.world.mjcf import world_xml
 
 ASSETS = Path(__file__).resolve().parent.parent / "assets" / "mjcf"
 

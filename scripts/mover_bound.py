@@ -22,11 +22,11 @@ import math
 import numpy as np
 from scipy import ndimage
 
-from neatnc_mj.fitness import EPISODE_STEPS
-from neatnc_mj.maze import Maze, mover_centres, reset_phases
-from neatnc_mj.mazegen import maze_set
-from neatnc_mj.robot import RADIUS, V_MAX
-from neatnc_mj.world import CONTROL_DT
+from neatnc_mj.task.fitness import EPISODE_STEPS
+from neatnc_mj.world.maze import Maze, mover_centres, reset_phases
+from neatnc_mj.world.mazegen import maze_set
+from neatnc_mj.world.mjcf import CONTROL_DT
+from neatnc_mj.world.robot import RADIUS, V_MAX
 
 
 def reach_steps(maze: Maze, phases: np.ndarray | None, grid: float) -> int | None:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from scipy.stats import fisher_exact, wilcoxon
 
-from neatnc_mj.evaluate import success_interval
+from neatnc_mj.studies.evaluate import success_interval
 
 
 def episodes(path: Path) -> dict[str, dict]:

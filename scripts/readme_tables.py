@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from neatnc_mj.report import PAPER_TABLE, _label, load_rows
-from neatnc_mj.stats import sort_algos
+from neatnc_mj.studies.report import PAPER_TABLE, _label, load_rows
+from neatnc_mj.studies.stats import sort_algos
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "docs" / "experiment" / "results"

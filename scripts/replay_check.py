@@ -13,7 +13,7 @@ import json
 import sys
 from pathlib import Path
 
-from neatnc_mj.evolve import EvolveError, replay, version_note
+from neatnc_mj.algos.neat.evolve import EvolveError, replay, version_note
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -19,23 +19,23 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 
-from neatnc_mj import algorithms  # noqa: E402
-from neatnc_mj.maze import reset_phases  # noqa: E402
-from neatnc_mj.mazegen import resolve_maze  # noqa: E402
-from neatnc_mj.perturb import parse_perturb, reset_seed  # noqa: E402
+from neatnc_mj.algos import registry as algorithms
+from neatnc_mj.physics.perturb import parse_perturb, reset_seed  # noqa: E402
+from neatnc_mj.world.maze import reset_phases  # noqa: E402
+from neatnc_mj.world.mazegen import resolve_maze  # noqa: E402
 
 
 def episode(target: str, seed: int, perturb: str | None):
     """One recorded episode: (maze, EpisodeResult)."""
-    from neatnc_mj.runfolder import load_run
+    from neatnc_mj.runs.folder import load_run
 
     if "@" in target:
-        from neatnc_mj.baseline import drive
+        from neatnc_mj.algos.classical.baseline import drive
 
         algo, name = target.split("@")
         maze = resolve_maze(name)
         return maze, drive(algo, maze, seed, record=True, perturb=perturb)
-    from neatnc_mj.evolve import evaluate_nets
+    from neatnc_mj.algos.neat.evolve import evaluate_nets
 
     info = load_run(target)
     spec, maze = info.spec, info.maze
@@ -57,7 +57,7 @@ def main() -> None:
     p.add_argument("--png", required=True)
     p.add_argument("--mp4", help="the video of the first perturbed episode that fails")
     args = p.parse_args()
-    from neatnc_mj.mazeplot import grid_png
+    from neatnc_mj.viz.mazeplot import grid_png
 
     spec = parse_perturb(args.perturb).spec
     items, failed = [], None
@@ -73,7 +73,7 @@ def main() -> None:
         print(f"{label}: {wins}/{args.episodes} arrived")
     print(grid_png(items, args.png, cols=2))
     if args.mp4 and failed is not None:
-        from neatnc_mj.render import render_video
+        from neatnc_mj.viz.render import render_video
 
         maze, trace, seed = failed
         render_video(maze, trace, args.mp4, width=480, height=360)

@@ -11,9 +11,9 @@ import time
 
 import numpy as np
 
-from neatnc_mj.dynamics import OPEN, from_rest
-from neatnc_mj.robot import OMEGA_MAX, V_MAX
-from neatnc_mj.sim import Simulator
+from neatnc_mj.physics.simulator import Simulator
+from neatnc_mj.studies.dynamics import OPEN, from_rest
+from neatnc_mj.world.robot import OMEGA_MAX, V_MAX
 
 
 def measure(dt: float) -> tuple[float, float, float]:

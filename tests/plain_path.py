@@ -1,6 +1,6 @@
 """The numpy twin of every compiled kernel, and a switch that runs a whole episode on them.
 
-``neatnc_mj.kernels`` promises numpy's numbers bit for bit. The kernels whose numpy function
+``neatnc_mj.physics.kernels`` promises numpy's numbers bit for bit. The kernels whose numpy function
 lives on in the package (``occupancy.points_border(compiled=False)``,
 ``PopulationNet._activate(compiled=False)``, ``fitness.step_terms``, ``cells.encode_batch``)
 use it; the others (wheel controls, divergence check, touch handling, pose, broadphase, end of
@@ -15,11 +15,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from neatnc_mj import cells, kernels
-from neatnc_mj import fitness as fit
-from neatnc_mj.border import Geometry
-from neatnc_mj.occupancy import Occupancy
-from neatnc_mj.popnet import PopulationNet
+from neatnc_mj.physics import kernels
+from neatnc_mj.physics.sensing import cells
+from neatnc_mj.physics.sensing.border import Geometry
+from neatnc_mj.physics.sensing.occupancy import Occupancy
+from neatnc_mj.task import fitness as fit
+from neatnc_mj.task.popnet import PopulationNet
 
 
 def wheel_controls(actions, running, omega_max, v_max, half_base, rolling, ctrl) -> None:

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from neatnc_mj.cli import main
-from neatnc_mj.evolve import RunSpec, evolve
-from neatnc_mj.io import folder_lock
+from neatnc_mj.algos.neat.evolve import RunSpec, evolve
+from neatnc_mj.cli.main import main
+from neatnc_mj.core.io import folder_lock
 
 ROOT = Path(__file__).resolve().parent.parent
 MAZE = {
@@ -197,7 +197,7 @@ def test_a_second_resume_of_a_run_being_resumed_is_refused(tmp_path, capsys):
         evolve(RunSpec("smaze", "neat", 3, 4, seed=0), out, workers=1, on_generation=stop)
     # another process resuming it holds the lock: the same flock, taken here in a child
     child = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time; from neatnc_mj.io import folder_lock\n"
+        [sys.executable, "-c", "import sys, time; from neatnc_mj.core.io import folder_lock\n"
          "with folder_lock(sys.argv[1], 'x'):\n    print('held', flush=True); time.sleep(60)",
          str(out)],
         stdout=subprocess.PIPE, text=True,
@@ -219,12 +219,12 @@ def test_sigterm_leaves_no_temporary_file(tmp_path):
     file written many times stands for an MP4 that takes long; render's is the same code)."""
     code = (
         "import sys, time\n"
-        "from neatnc_mj import io\n"
+        "from neatnc_mj.core import io\n"
         "real = io.os.replace\n"
         "def slow(a, b):\n"
         "    print('writing', flush=True); time.sleep(60); real(a, b)\n"
         "io.os.replace = slow\n"
-        "from neatnc_mj.cli import main\n"
+        "from neatnc_mj.cli.main import main\n"
         "sys.exit(main(['world', 'smaze', '--out', sys.argv[1]]))\n"
     )
     p = subprocess.Popen(

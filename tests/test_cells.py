@@ -1,4 +1,4 @@
-"""Tests for neatnc_mj.cells (navigation-cell encoding, Algorithm 1)."""
+"""Tests for neatnc_mj.physics.sensing.cells (navigation-cell encoding, Algorithm 1)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from neatnc_mj.cells import BORDER, HEAD, N_CELLS, PLACE, SPEED, encode, encode_batch
+from neatnc_mj.physics.sensing.cells import (
+    BORDER,
+    HEAD,
+    N_CELLS,
+    PLACE,
+    SPEED,
+    encode,
+    encode_batch,
+)
 
 FAR_GOAL = (100.0, 0.0)  # out of range, so the place grid stays empty
 

@@ -10,10 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neatnc_mj import algorithms, classical, evolve, experiment, report, stats
-from neatnc_mj.cells import N_CELLS, PLACE
-from neatnc_mj.cli import main
-from neatnc_mj.mazegen import resolve_maze
+from neatnc_mj.algos import registry as algorithms
+from neatnc_mj.algos.classical import controllers as classical
+from neatnc_mj.algos.neat import evolve
+from neatnc_mj.cli.main import main
+from neatnc_mj.physics.sensing.cells import N_CELLS, PLACE
+from neatnc_mj.studies import experiment, report, stats
+from neatnc_mj.world.mazegen import resolve_maze
 
 
 def cells(border=(), goal_cell=None, bearing=0.0) -> list[float]:
@@ -77,7 +80,7 @@ def test_bug2_follows_a_wall_until_its_turns_cancel() -> None:
 
 
 def test_classical_controllers_drive_in_physics() -> None:
-    from neatnc_mj.baseline import drive
+    from neatnc_mj.algos.classical.baseline import drive
 
     s = drive("wall-follower", resolve_maze("smaze"), 0).summary(0)
     assert s["success"] and not s["collided"] and 1500 < s["path_length"] < 2500
@@ -90,8 +93,8 @@ def test_classical_controllers_drive_in_physics() -> None:
 def test_a_classical_sweep_reports_evaluates_and_renders(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from neatnc_mj.cli_render import winner_trace
-    from neatnc_mj.runfolder import load_run
+    from neatnc_mj.cli.render import winner_trace
+    from neatnc_mj.runs.folder import load_run
 
     out = tmp_path / "grid"
     argv = ["experiment", "--algos", "wall-follower,bug2", "--mazes", "dynamic"]

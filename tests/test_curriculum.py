@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from neatnc_mj.cli import main
-from neatnc_mj.evolve import RunSpec, evolve, replay
-from neatnc_mj.mazegen import set_names
+from neatnc_mj.algos.neat.evolve import RunSpec, evolve, replay
+from neatnc_mj.cli.main import main
+from neatnc_mj.world.mazegen import set_names
 
 SPEC = RunSpec(
     "random:3@40",

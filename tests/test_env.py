@@ -12,9 +12,9 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import neatnc_mj  # noqa: F401  (registers the envs)
 from neatnc_mj.envs import ENV_IDS, MazeEnv
-from neatnc_mj.episode import run_episode
-from neatnc_mj.maze import paper_maze
-from neatnc_mj.sim import Simulator
+from neatnc_mj.physics.simulator import Simulator
+from neatnc_mj.task.episode import run_episode
+from neatnc_mj.world.maze import paper_maze
 
 
 @pytest.mark.parametrize("env_id", list(ENV_IDS))
@@ -31,7 +31,7 @@ def test_both_checkers_pass_without_warnings(env_id: str, observation: str) -> N
 
 
 def test_maze_file_env(tmp_path) -> None:  # noqa: ANN001
-    from neatnc_mj.maze import save_maze
+    from neatnc_mj.world.maze import save_maze
 
     path = tmp_path / "z.toml"
     save_maze(paper_maze("zigzag"), path)

@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neatnc_mj.cli import main
+from neatnc_mj.algos.neat.evolve import evaluate_nets, load_winner
+from neatnc_mj.cli.main import main
 from neatnc_mj.envs import MazeEnv
-from neatnc_mj.evaluate import episode_phases, success_interval
-from neatnc_mj.evolve import evaluate_nets, load_winner
-from neatnc_mj.mazegen import Knobs, generate, maze_set
+from neatnc_mj.studies.evaluate import episode_phases, success_interval
+from neatnc_mj.world.mazegen import Knobs, generate, maze_set
 
 RUN = Path(__file__).parent.parent / "docs/experiment/results/runs/neat-nc-smaze-s0"
 
@@ -71,7 +71,7 @@ def test_clopper_pearson() -> None:
 
 def test_evaluate_a_ppo_policy(tmp_path: Path) -> None:
     pytest.importorskip("stable_baselines3")
-    from neatnc_mj.ppo import PPOSpec, load_model, run_policy, train_ppo
+    from neatnc_mj.algos.ppo.train import PPOSpec, load_model, run_policy, train_ppo
 
     train_ppo(PPOSpec("smaze", steps=256, n_steps=256, seed=2), tmp_path / "ppo")
     out = tmp_path / "e.json"

@@ -10,8 +10,7 @@ from pathlib import Path
 import mujoco
 import pytest
 
-from neatnc_mj.cli import main
-from neatnc_mj.evolve import (
+from neatnc_mj.algos.neat.evolve import (
     EvolveError,
     Progress,
     RunSpec,
@@ -20,6 +19,7 @@ from neatnc_mj.evolve import (
     make_net,
     replay,
 )
+from neatnc_mj.cli.main import main
 
 TINY = RunSpec(maze="smaze", algo="neat-nc", generations=2, pop=6, seed=3)
 
@@ -156,7 +156,7 @@ def test_bad_inputs_get_one_clear_line(tmp_path: Path, capsys: pytest.CaptureFix
 
 
 def load_config_text(algo: str) -> str:
-    from neatnc_mj.evolve import default_config_path
+    from neatnc_mj.algos.neat.evolve import default_config_path
 
     return default_config_path(algo).read_text()
 
@@ -186,7 +186,7 @@ def test_cli_evolve_and_replay(tmp_path: Path, capsys: pytest.CaptureFixture[str
 
 
 def test_recorded_phases_are_the_seeded_ones(tmp_path: Path) -> None:
-    from neatnc_mj.evolve import generation_phases
+    from neatnc_mj.algos.neat.evolve import generation_phases
 
     evolve(RunSpec("zigzag", "neat", generations=2, pop=4, seed=9), tmp_path / "r", workers=1)
     stats = json.loads((tmp_path / "r" / "stats.json").read_text())
@@ -198,7 +198,7 @@ def _config_with(tmp_path: Path, **values: str) -> Path:
     """The shipped NEAT-NC config with some [NEAT] / [DefaultStagnation] values replaced."""
     import re
 
-    from neatnc_mj.evolve import default_config_path
+    from neatnc_mj.algos.neat.evolve import default_config_path
 
     text = default_config_path("neat-nc").read_text()
     for key, value in values.items():
@@ -253,7 +253,7 @@ def test_reset_on_extinction_means_what_neat_python_says(tmp_path):
     ],
 )
 def test_a_corrupt_run_file_is_one_clear_line(tmp_path, capsys, name, content, message):
-    from neatnc_mj.cli import main
+    from neatnc_mj.cli.main import main
 
     out = tmp_path / "r"
 
@@ -277,7 +277,7 @@ def test_networks_from_winner_json_compute_exactly_what_neat_python_built() -> N
     import numpy as np
     from neat.export import export_network_json
 
-    from neatnc_mj.netjson import net_from_json
+    from neatnc_mj.algos.neat.netjson import net_from_json
 
     rng = np.random.default_rng(0)
     for algo in ("neat-nc", "neat"):
@@ -311,9 +311,9 @@ def test_workers_end_under_the_cli_sigterm_handler() -> None:
     import signal
     from importlib import resources
 
-    from neatnc_mj import cli
-    from neatnc_mj.evolve import Evaluator
-    from neatnc_mj.mazegen import resolve_maze
+    from neatnc_mj.algos.neat.evolve import Evaluator
+    from neatnc_mj.cli.main import main as cli
+    from neatnc_mj.world.mazegen import resolve_maze
 
     cfg = str(resources.files("neatnc_mj") / "configs" / "neat-nc.ini")
 

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from neatnc_mj.cli import main
-from neatnc_mj.experiment import (
+from neatnc_mj.cli.main import main
+from neatnc_mj.studies.experiment import (
     Budget,
     ExperimentError,
     Job,

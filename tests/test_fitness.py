@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from neatnc_mj import fitness as f
-from neatnc_mj.episode import evaluate
-from neatnc_mj.maze import Maze, Wall
+from neatnc_mj.task import fitness as f
+from neatnc_mj.task.episode import evaluate
+from neatnc_mj.world.maze import Maze, Wall
 
 ZONE = (2.0, 0.2, 7.8, 1.7)
 
@@ -130,8 +130,8 @@ def test_the_envs_terms_are_evolutions_kernel_and_equal_the_numpy_terms() -> Non
     """``one_step_terms`` (one env) and ``batch_step_terms`` (the vector envs, each robot at its
     own step) come from evolution's compiled kernel and equal ``step_terms`` value for value,
     arrivals at their own step, collisions, the see zone and the geodesic fitness included."""
-    from neatnc_mj.geodesic import field_for
-    from neatnc_mj.maze import paper_maze
+    from neatnc_mj.world.geodesic import field_for
+    from neatnc_mj.world.maze import paper_maze
 
     rng = np.random.default_rng(5)
     n = 64

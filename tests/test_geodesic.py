@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from neatnc_mj.geodesic import GROWTH, RESOLUTION, GeodesicField
-from neatnc_mj.maze import Maze, Wall, paper_maze
+from neatnc_mj.world.geodesic import GROWTH, RESOLUTION, GeodesicField
+from neatnc_mj.world.maze import Maze, Wall, paper_maze
 
 BORDER = (
     Wall(0.0, 0.0, 4.0, 0.05),
@@ -65,7 +65,7 @@ def test_the_paper_mazes_are_longer_along_the_maze_and_finite_everywhere() -> No
 
 
 def test_the_geodesic_fitness_pays_the_way_round_not_the_push_into_the_wall() -> None:
-    from neatnc_mj import fitness as fit
+    from neatnc_mj.task import fitness as fit
 
     m = Maze("behind", (4.0, 2.0), BORDER + (Wall(1.9, 0.0, 2.1, 1.5),), (1.0, 0.3, 0.0),
              (2.5, 0.3), 0.2, (2.3, 0.1, 2.7, 0.5))  # fmt: skip
@@ -88,7 +88,7 @@ def test_the_geodesic_fitness_pays_the_way_round_not_the_push_into_the_wall() ->
 def test_an_evolution_run_with_the_geodesic_fitness_records_and_replays_it(tmp_path) -> None:
     import json
 
-    from neatnc_mj.evolve import RunSpec, evolve, replay
+    from neatnc_mj.algos.neat.evolve import RunSpec, evolve, replay
 
     r = evolve(RunSpec("zigzag", "neat-nc", 1, 6, seed=3, fitness="geodesic"), tmp_path / "g",
                workers=1)  # fmt: skip
@@ -104,7 +104,7 @@ def test_the_envs_reward_with_the_geodesic_fitness() -> None:
 
     from neatnc_mj.envs import MazeEnv
     from neatnc_mj.envs.batch import RobotBatch
-    from neatnc_mj.geodesic import field_for
+    from neatnc_mj.world.geodesic import field_for
 
     env = MazeEnv("zigzag", "cells", fitness="geodesic")
     check_env(env, skip_render_check=True)
@@ -137,8 +137,8 @@ def test_a_ppo_run_with_the_geodesic_reward_records_it_and_renders_its_episode(t
     pytest.importorskip("stable_baselines3")
     import json
 
-    from neatnc_mj.cli_render import load_run, winner_trace
-    from neatnc_mj.ppo import PPOSpec, train_ppo
+    from neatnc_mj.algos.ppo.train import PPOSpec, train_ppo
+    from neatnc_mj.cli.render import load_run, winner_trace
 
     spec = PPOSpec("dynamic", steps=256, seed=2, n_steps=128, batch_size=64, envs=2,
                    fitness="geodesic")  # fmt: skip

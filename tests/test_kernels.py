@@ -1,4 +1,5 @@
-"""The compiled kernels (``neatnc_mj.kernels``) give the plain numpy code's numbers, bit for bit.
+"""The compiled kernels (``neatnc_mj.physics.kernels``) give the plain numpy code's numbers, bit
+for bit.
 
 Episodes: 30 evolved networks per case, 400 steps, in the dynamic maze and the zigzag, with
 cells and with radar, run twice in this process, with this MuJoCo: once compiled and once on the
@@ -25,14 +26,15 @@ import pytest
 from plain_path import TWINS, plain_path
 from test_popnet import evolved
 
-from neatnc_mj import cells, kernels
-from neatnc_mj import fitness as fit
-from neatnc_mj import sim as sim_mod
-from neatnc_mj.episode import evaluate
-from neatnc_mj.evolve import make_net
-from neatnc_mj.mazegen import resolve_maze
-from neatnc_mj.popnet import PopulationNet
-from neatnc_mj.sim import Simulator
+from neatnc_mj.algos.neat.evolve import make_net
+from neatnc_mj.physics import kernels
+from neatnc_mj.physics import simulator as sim_mod
+from neatnc_mj.physics.sensing import cells
+from neatnc_mj.physics.simulator import Simulator
+from neatnc_mj.task import fitness as fit
+from neatnc_mj.task.episode import evaluate
+from neatnc_mj.task.popnet import PopulationNet
+from neatnc_mj.world.mazegen import resolve_maze
 
 PLAIN = json.loads((Path(__file__).parent / "data" / "plain_trajectories.json").read_text())
 CASES = [

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from neatnc_mj.maze import (
+from neatnc_mj.world.maze import (
     Maze,
     MazeError,
     Mover,
@@ -16,7 +16,7 @@ from neatnc_mj.maze import (
     paper_maze,
     save_maze,
 )
-from neatnc_mj.mazegen import resolve_maze
+from neatnc_mj.world.mazegen import resolve_maze
 
 # reference.md, screen px: borders, inner walls (x0, x1, y0, y1), goal, see zone (x, y, w, h)
 BORDERS = [(-10, 790, 0, 20), (-10, 790, 580, 600), (0, 20, -10, 590), (780, 800, -10, 590)]
@@ -235,7 +235,7 @@ def test_atomic_writes_follow_another_umask_without_touching_it(tmp_path: Path) 
     import sys
 
     code = (
-        "import os, sys; os.umask(0o027); from neatnc_mj.io import write_atomic; "
+        "import os, sys; os.umask(0o027); from neatnc_mj.core.io import write_atomic; "
         "write_atomic(sys.argv[1], 'x'); print(oct(os.umask(0o027)))"
     )
     path = tmp_path / "f.txt"

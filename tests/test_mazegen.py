@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from neatnc_mj.cli import main
-from neatnc_mj.maze import ROBOT_RADIUS, Maze, MazeError, Wall, load_maze
-from neatnc_mj.mazegen import (
+from neatnc_mj.cli.main import main
+from neatnc_mj.world.maze import ROBOT_RADIUS, Maze, MazeError, Wall, load_maze
+from neatnc_mj.world.mazegen import (
     MIN_CORRIDOR,
     Knobs,
     generate,

@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neatnc_mj.cli import main
-from neatnc_mj.maze import MazeError, load_maze
-from neatnc_mj.mazegen import reachable
-from neatnc_mj.mazeimport import import_text
+from neatnc_mj.cli.main import main
+from neatnc_mj.world.maze import MazeError, load_maze
+from neatnc_mj.world.mazegen import reachable
+from neatnc_mj.world.mazeimport import import_text
 
 labmaze = pytest.importorskip(
     "labmaze", reason="labmaze is a test dependency (pip install labmaze)"

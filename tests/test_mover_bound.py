@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from neatnc_mj.baseline import drive
-from neatnc_mj.maze import Mover, reset_phases
-from neatnc_mj.mazegen import resolve_maze
-from neatnc_mj.robot import RADIUS
+from neatnc_mj.algos.classical.baseline import drive
+from neatnc_mj.world.maze import Mover, reset_phases
+from neatnc_mj.world.mazegen import resolve_maze
+from neatnc_mj.world.robot import RADIUS
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "mover_bound.py"
 

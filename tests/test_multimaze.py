@@ -9,9 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neatnc_mj.cli import main
-from neatnc_mj.evolve import EvolveError, RunSpec, evaluate_genomes, evolve, replay, train_set
-from neatnc_mj.io import read_signed_pickle
+from neatnc_mj.algos.neat.evolve import (
+    EvolveError,
+    RunSpec,
+    evaluate_genomes,
+    evolve,
+    replay,
+    train_set,
+)
+from neatnc_mj.cli.main import main
+from neatnc_mj.core.io import read_signed_pickle
 
 MULTI = RunSpec(
     "random:5@40", "neat-nc", 1, 6, 2, train_mazes="random:5@40:movers=1", mazes_per_generation=2

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from neatnc_mj import novelty as nv
+from neatnc_mj.algos.neat import novelty as nv
 
 
 def test_cells_cover_the_arena_and_clip_at_its_edges() -> None:
@@ -47,7 +47,7 @@ def test_a_novelty_run_breeds_for_novelty_keeps_the_fitness_winner_and_resumes_e
 
     import pytest
 
-    from neatnc_mj.evolve import RunSpec, evolve, replay
+    from neatnc_mj.algos.neat.evolve import RunSpec, evolve, replay
 
     spec = RunSpec(
         "random:2@40", "neat-nc", 3, 8, 1, train_mazes="random:2@40:movers=1", novelty=True

@@ -20,12 +20,12 @@ import pytest
 from scipy.spatial import cKDTree
 from test_sensors import arena, free_poses
 
-from neatnc_mj import cells
-from neatnc_mj.border import obstacles, parse_cells, spine, spine_points
-from neatnc_mj.maze import PAPER_MAZES, Maze, Mover, Wall, paper_maze
-from neatnc_mj.occupancy import Occupancy
-from neatnc_mj.sim import Simulator
-from neatnc_mj.world import build_model
+from neatnc_mj.physics.sensing import cells
+from neatnc_mj.physics.sensing.border import obstacles, parse_cells, spine, spine_points
+from neatnc_mj.physics.sensing.occupancy import Occupancy
+from neatnc_mj.physics.simulator import Simulator
+from neatnc_mj.world.maze import PAPER_MAZES, Maze, Mover, Wall, paper_maze
+from neatnc_mj.world.mjcf import build_model
 
 R = 1.0
 H = 0.005
@@ -269,7 +269,7 @@ def test_a_maze_without_obstacles_in_range_fires_nothing() -> None:
     ],
 )
 def test_bad_sensing_options_on_the_command_line(argv, tmp_path, capsys) -> None:
-    from neatnc_mj.cli import main
+    from neatnc_mj.cli.main import main
 
     with pytest.raises(SystemExit) as e:
         main([*argv, "--out", str(tmp_path / "out")])
@@ -283,7 +283,7 @@ def test_bad_sensing_options_on_the_command_line(argv, tmp_path, capsys) -> None
 def test_segments_and_points_equal_the_general_test_on_zero_width_shapes(name: str) -> None:
     """The spine model's faster path (walls as segments, movers as points) fires exactly the
     cells that the general box and disc test fires for the same zero-width shapes."""
-    from neatnc_mj.occupancy import _square_candidates, discs_fire, segments_fire
+    from neatnc_mj.physics.sensing.occupancy import _square_candidates, discs_fire, segments_fire
 
     maze = paper_maze(name)
     boxes = spine(obstacles(build_model(maze))[0])

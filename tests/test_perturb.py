@@ -12,13 +12,20 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from neatnc_mj import algorithms
-from neatnc_mj import cells as cells_mod
-from neatnc_mj.episode import evaluate
-from neatnc_mj.maze import Maze, Wall, paper_maze
-from neatnc_mj.perturb import KNOBS, PRESETS, PerturbError, level_spec, parse_perturb, reset_seed
-from neatnc_mj.robot import V_MAX
-from neatnc_mj.sim import Simulator
+from neatnc_mj.algos import registry as algorithms
+from neatnc_mj.physics.perturb import (
+    KNOBS,
+    PRESETS,
+    PerturbError,
+    level_spec,
+    parse_perturb,
+    reset_seed,
+)
+from neatnc_mj.physics.sensing import cells as cells_mod
+from neatnc_mj.physics.simulator import Simulator
+from neatnc_mj.task.episode import evaluate
+from neatnc_mj.world.maze import Maze, Wall, paper_maze
+from neatnc_mj.world.robot import V_MAX
 
 BOX = (Wall(0, 0, 6, 0.1), Wall(0, 3.9, 6, 4), Wall(0, 0, 0.1, 4), Wall(5.9, 0, 6, 4))
 AHEAD = np.array([[0.0, 1.0]])
@@ -291,7 +298,7 @@ def test_reset_seed_is_what_the_env_draws() -> None:
 
     env = MazeEnv("dynamic", observation="cells", perturb="flip=0.2")
     sim = Simulator(paper_maze("dynamic"), 1, perturb="flip=0.2", observe=("cells",))
-    from neatnc_mj.maze import reset_phases
+    from neatnc_mj.world.maze import reset_phases
 
     o, _ = env.reset(seed=5)
     s = sim.reset(phases=reset_phases(sim.maze, 5), perturb_seed=reset_seed(5, 5))
@@ -311,7 +318,7 @@ def _neatnc(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 def test_evolve_under_perturbation_replays_and_at_nominal_is_the_nominal_run(
     tmp_path: Path,
 ) -> None:
-    from neatnc_mj.evolve import RunSpec, evolve, replay
+    from neatnc_mj.algos.neat.evolve import RunSpec, evolve, replay
 
     base = RunSpec("smaze", generations=2, pop=8, seed=3)
     nominal = evolve(base, tmp_path / "n", workers=1)
@@ -331,8 +338,8 @@ def test_evolve_under_perturbation_replays_and_at_nominal_is_the_nominal_run(
 
 
 def test_robustness_command_writes_curves_and_resumes(tmp_path: Path, capsys, monkeypatch) -> None:
-    from neatnc_mj import robustness
-    from neatnc_mj.cli import main
+    from neatnc_mj.cli.main import main
+    from neatnc_mj.studies import robustness
 
     out, png = str(tmp_path / "r.json"), str(tmp_path / "r.png")
     args = ["robustness", "--algo", "wall-follower", "--mazes", "smaze", "--perturb", "flip",
@@ -415,7 +422,7 @@ def test_cli_refuses_bad_perturbations_in_one_line(tmp_path: Path, args, says: s
 
 @pytest.fixture(scope="module")
 def perturbed_run(tmp_path_factory) -> Path:
-    from neatnc_mj.evolve import RunSpec, evolve
+    from neatnc_mj.algos.neat.evolve import RunSpec, evolve
 
     out = tmp_path_factory.mktemp("pr") / "run"
     evolve(RunSpec("smaze", generations=1, pop=6, seed=1, perturb="flip=0.05"), out, workers=1)
@@ -437,7 +444,7 @@ def test_a_hostile_perturbation_in_a_run_folder_is_refused_in_one_line(
 ) -> None:
     import shutil
 
-    from neatnc_mj.cli import main
+    from neatnc_mj.cli.main import main
 
     run = tmp_path / "run"
     shutil.copytree(perturbed_run, run)
@@ -452,7 +459,7 @@ def test_a_hostile_perturbation_in_a_run_folder_is_refused_in_one_line(
 
 
 def test_a_run_trained_under_perturbation_has_its_own_curve(perturbed_run: Path) -> None:
-    from neatnc_mj.robustness import curves, targets
+    from neatnc_mj.studies.robustness import curves, targets
 
     (t,) = targets([str(perturbed_run)], [], [])
     assert t.label == "neat-nc (randomised)" and t.trained == "flip=0.05"
@@ -470,8 +477,8 @@ def test_a_run_trained_under_perturbation_has_its_own_curve(perturbed_run: Path)
 
 
 def test_several_episodes_per_generation_average_and_replay(tmp_path: Path) -> None:
-    from neatnc_mj.evolve import RunSpec, evolve, replay
-    from neatnc_mj.robustness import targets
+    from neatnc_mj.algos.neat.evolve import RunSpec, evolve, replay
+    from neatnc_mj.studies.robustness import targets
 
     spec = RunSpec("smaze", generations=1, pop=6, seed=2, perturb="flip=0.05",
                    episodes_per_generation=2)  # fmt: skip
@@ -496,7 +503,7 @@ def test_several_episodes_per_generation_average_and_replay(tmp_path: Path) -> N
 def test_episodes_per_generation_refuses_what_it_cannot_do(
     tmp_path: Path, capsys, args, says: str
 ) -> None:
-    from neatnc_mj.cli import main
+    from neatnc_mj.cli.main import main
 
     assert main(["evolve", *args, "--out", str(tmp_path / "x"), "--quiet"]) == 2
     assert says in capsys.readouterr().err
@@ -506,7 +513,7 @@ def test_episodes_per_generation_refuses_what_it_cannot_do(
 @pytest.mark.slow  # over 10 s; CI runs the slow tests too (.ci/run)
 def test_ppo_trains_under_perturbation_and_records_it(tmp_path: Path) -> None:
     pytest.importorskip("stable_baselines3")
-    from neatnc_mj.ppo import PPOSpec, make_env, train_ppo
+    from neatnc_mj.algos.ppo.train import PPOSpec, make_env, train_ppo
 
     spec = PPOSpec("dynamic", steps=256, seed=0, n_steps=128, batch_size=64, envs=2,
                    perturb="delay=1,friction=0.5:1.5")  # fmt: skip

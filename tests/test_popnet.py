@@ -11,10 +11,10 @@ from neat.activations import tanh_activation
 from neat.aggregations import sum_aggregation
 from neat.nn import FeedForwardNetwork
 
-from neatnc_mj.episode import evaluate
-from neatnc_mj.evolve import load_config, make_net
-from neatnc_mj.mazegen import resolve_maze
-from neatnc_mj.popnet import PopulationNet, supported
+from neatnc_mj.algos.neat.evolve import load_config, make_net
+from neatnc_mj.task.episode import evaluate
+from neatnc_mj.task.popnet import PopulationNet, supported
+from neatnc_mj.world.mazegen import resolve_maze
 
 
 def evolved(algo: str, seed: int, acts: list[str], aggs: list[str]) -> tuple[neat.Config, list]:

@@ -8,9 +8,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neatnc_mj.cli import main
-from neatnc_mj.io import read_signed_pickle
-from neatnc_mj.ppo import PAPER, PPOError, PPOSpec, load_model, predict_actions, train_ppo
+from neatnc_mj.algos.ppo.train import (
+    PAPER,
+    PPOError,
+    PPOSpec,
+    load_model,
+    predict_actions,
+    train_ppo,
+)
+from neatnc_mj.cli.main import main
+from neatnc_mj.core.io import read_signed_pickle
 
 
 def test_paper_settings() -> None:
@@ -179,8 +186,8 @@ def test_a_recurrent_run_trains_loads_and_keeps_its_memory(
     stop equals the run never stopped."""
     from sb3_contrib import RecurrentPPO
 
-    from neatnc_mj.maze import paper_maze
-    from neatnc_mj.ppo import EpisodePolicy, make_env, run_policy
+    from neatnc_mj.algos.ppo.train import EpisodePolicy, make_env, run_policy
+    from neatnc_mj.world.maze import paper_maze
 
     args = ["--maze", "dynamic", "--steps", "256", "--seed", "2", "--n-steps", "128"]
     args += ["--observation", "cells", "--recurrent", "--quiet"]
@@ -205,8 +212,8 @@ def test_a_recurrent_run_trains_loads_and_keeps_its_memory(
 
     assert ep["fitness"] == episode(forget=False) != episode(forget=True)
     # the live viewer's controller is the same policy, memory and all, new at each episode
-    from neatnc_mj.runfolder import load_run
-    from neatnc_mj.viewer import _policy
+    from neatnc_mj.runs.folder import load_run
+    from neatnc_mj.studies.viewer import _policy
 
     act, obs = _policy(load_run(run)), np.linspace(0, 1, 21)
     first = act(obs)

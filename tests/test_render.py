@@ -17,13 +17,13 @@ import imageio.v2 as iio
 import numpy as np
 import pytest
 
-from neatnc_mj import render as R
-from neatnc_mj.cells import HEAD, SPEED
-from neatnc_mj.cli import main
-from neatnc_mj.cli_render import load_run, winner_trace
-from neatnc_mj.episode import Trace
-from neatnc_mj.evolve import RunSpec, evolve
-from neatnc_mj.maze import paper_maze
+from neatnc_mj.algos.neat.evolve import RunSpec, evolve
+from neatnc_mj.cli.main import main
+from neatnc_mj.cli.render import load_run, winner_trace
+from neatnc_mj.physics.sensing.cells import HEAD, SPEED
+from neatnc_mj.task.episode import Trace
+from neatnc_mj.viz import render as R
+from neatnc_mj.world.maze import paper_maze
 
 CHASSIS_TOP = 0.10  # m: the chassis cylinder spans 0.02 .. 0.10 above the floor
 
@@ -326,7 +326,7 @@ def test_no_gl_backend_is_one_clear_line(run_dir, tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     env["MUJOCO_GL"] = "glfw"  # no display: glfw cannot make a context
     out = tmp_path / "v.mp4"
-    code = "import sys; from neatnc_mj.cli import main; sys.exit(main(sys.argv[1:]))"
+    code = "import sys; from neatnc_mj.cli.main import main; sys.exit(main(sys.argv[1:]))"
     p = subprocess.run(
         [sys.executable, "-c", code, "render", str(run_dir), "--out", str(out)],
         env=env,
@@ -346,7 +346,7 @@ def test_a_winner_that_re_simulates_otherwise_warns_in_a_report(run_dir, tmp_pat
     import json
     import shutil
 
-    from neatnc_mj.cli_render import render_run
+    from neatnc_mj.cli.render import render_run
 
     odd = tmp_path / "odd"
     shutil.copytree(run_dir, odd)
@@ -363,7 +363,7 @@ def test_a_winner_that_re_simulates_otherwise_warns_in_a_report(run_dir, tmp_pat
 def test_a_process_renderer_draws_the_same_pixels() -> None:
     """``renderproc.ProcessRenderer`` (frames from a fresh interpreter, for forked processes)
     gives ``MazeRenderer``'s pixels; a bad camera is a one-line ``RenderError``."""
-    from neatnc_mj.renderproc import ProcessRenderer
+    from neatnc_mj.viz.renderproc import ProcessRenderer
 
     maze = paper_maze("dynamic")
     movers = np.array([mv.position(0.5) for mv in maze.movers])

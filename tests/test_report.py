@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neatnc_mj import stats as st
-from neatnc_mj.plots import best_fitness_curves, ppo_return_curves
-from neatnc_mj.report import PAPER_P, PAPER_TABLE, ReportError, format_p, write_report
+from neatnc_mj.studies import stats as st
+from neatnc_mj.studies.report import PAPER_P, PAPER_TABLE, ReportError, format_p, write_report
+from neatnc_mj.viz.plots import best_fitness_curves, ppo_return_curves
 
 ALGOS = ("neat-nc", "neat", "ppo")
 MAZES = ("smaze", "dynamic")
@@ -266,7 +266,7 @@ def test_ppo_return_bins() -> None:
 
 
 def test_best_runs_get_linked_videos(tmp_path: Path) -> None:
-    from neatnc_mj.report import best_runs, load_rows
+    from neatnc_mj.studies.report import best_runs, load_rows
 
     root = make_root(tmp_path / "results")
     rows = load_rows(root)

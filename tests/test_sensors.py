@@ -3,7 +3,8 @@
 Checked against geometry worked out by hand, against a dense fan, and against an independent
 ray caster (trimesh on a triangle mesh of the same walls and movers).
 
-Border grid reminder (``neatnc_mj.cells``): index = row * 3 + col, col 0 behind / 2 ahead,
+Border grid reminder (``neatnc_mj.physics.sensing.cells``): index = row * 3 + col, col 0 behind / 2
+ahead,
 row 0 right / 2 left, R = 1 m, cell side 2/3 m, so in the agent frame (x ahead, y left) the
 column breaks are at x = -1/3 and +1/3 and the row breaks at y = -1/3 and +1/3.
 """
@@ -16,13 +17,13 @@ from functools import cache
 import numpy as np
 import pytest
 
-from neatnc_mj import cells
-from neatnc_mj.cells import BORDER
-from neatnc_mj.maze import ROBOT_RADIUS, Maze, Mover, Wall, paper_maze
-from neatnc_mj.robot import SENSOR_HEIGHT
-from neatnc_mj.sensors import N_RAYS
-from neatnc_mj.sim import Simulator
-from neatnc_mj.world import MOVER_HEIGHT, WALL_HEIGHT
+from neatnc_mj.physics.sensing import cells
+from neatnc_mj.physics.sensing.cells import BORDER
+from neatnc_mj.physics.sensing.rays import N_RAYS
+from neatnc_mj.physics.simulator import Simulator
+from neatnc_mj.world.maze import ROBOT_RADIUS, Maze, Mover, Wall, paper_maze
+from neatnc_mj.world.mjcf import MOVER_HEIGHT, WALL_HEIGHT
+from neatnc_mj.world.robot import SENSOR_HEIGHT
 
 R = 1.0
 DENSE = 1440
@@ -497,7 +498,7 @@ def test_radar_equals_mujoco_rangefinders_on_the_radar_sites(name: str) -> None:
     radar sites read (the sensors are added to a copy of the world for the comparison)."""
     import mujoco
 
-    from neatnc_mj.world import build_spec
+    from neatnc_mj.world.mjcf import build_spec
 
     maze = paper_maze(name)
     spec = build_spec(maze)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from neatnc_mj import kernels
-from neatnc_mj.maze import Maze, Mover, Wall, paper_maze
-from neatnc_mj.robot import RADIUS
-from neatnc_mj.sim import TOUCH_SLACK, SimulationError, Simulator
+from neatnc_mj.physics import kernels
+from neatnc_mj.physics.simulator import TOUCH_SLACK, SimulationError, Simulator
+from neatnc_mj.world.maze import Maze, Mover, Wall, paper_maze
+from neatnc_mj.world.robot import RADIUS
 
 FULL_AHEAD = np.array([[0.0, 1.0]])
 STAND = np.array([[0.0, -1.0]])
@@ -321,7 +321,7 @@ def test_kinematic_motion_is_the_papers_toy_step_for_step() -> None:
 def _one_robot_run(maze: str, observation: str, cells: str, one_path: bool, perturb=None):
     """Four episodes of a one-robot env (two of the wall follower, two of random actions): per
     step the reward, pose, cells, radar, movers, speed, path and full physics state; each end."""
-    from neatnc_mj.classical import WallFollower
+    from neatnc_mj.algos.classical.controllers import WallFollower
     from neatnc_mj.envs import MazeEnv
 
     env = MazeEnv(
@@ -385,8 +385,8 @@ def _tail_run(maze: str, one_path: bool) -> tuple[np.ndarray, int, int]:
     early) and one following the wall: per step every robot's pose, cells, radar, path, ends and
     full state; how many steps had one robot left and how many of those it was clear of
     everything."""
-    from neatnc_mj.classical import WallFollower
-    from neatnc_mj.mazegen import resolve_maze
+    from neatnc_mj.algos.classical.controllers import WallFollower
+    from neatnc_mj.world.mazegen import resolve_maze
 
     sim = Simulator(resolve_maze(maze), 5, seed=1)
     sim.one_robot_path = one_path

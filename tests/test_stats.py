@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from scipy import stats as ss
 
-from neatnc_mj import stats as st
+from neatnc_mj.studies import stats as st
 
 # Three groups with ties (three 2s, two 4s, two 5s, two 8s), N = 14.
 TIED = {"a": [1, 2, 2, 3, 5], "b": [2, 4, 4, 6], "c": [5, 7, 8, 8, 9]}

@@ -9,9 +9,9 @@ import pytest
 pytest.importorskip("tensorboard")
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator  # noqa: E402
 
-from neatnc_mj.evolve import Progress, RunSpec, evolve  # noqa: E402
-from neatnc_mj.experiment import Budget, plan, run_experiment  # noqa: E402
-from neatnc_mj.ppo import PPOSpec, train_ppo  # noqa: E402
+from neatnc_mj.algos.neat.evolve import Progress, RunSpec, evolve  # noqa: E402
+from neatnc_mj.algos.ppo.train import PPOSpec, train_ppo  # noqa: E402
+from neatnc_mj.studies.experiment import Budget, plan, run_experiment  # noqa: E402
 
 
 def _scalars(folder: Path) -> dict[str, list[tuple[int, float]]]:

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pytest
 
-from neatnc_mj.cli import main
-from neatnc_mj.evolve import RunSpec, evolve
-from neatnc_mj.io import UntrustedFile, key_path, read_signed_pickle, write_signed_pickle
+from neatnc_mj.algos.neat.evolve import RunSpec, evolve
+from neatnc_mj.cli.main import main
+from neatnc_mj.core.io import UntrustedFile, key_path, read_signed_pickle, write_signed_pickle
 
 ROOT = Path(__file__).resolve().parent.parent
 PPO_RUN = ROOT / "docs" / "experiment" / "results" / "runs" / "ppo-smaze-s10"
@@ -100,7 +100,7 @@ def test_a_trusted_unsigned_checkpoint_resumes(interrupted, tmp_path, capsys):
 
 
 def test_a_map_of_a_run_with_an_unsigned_checkpoint_draws_the_winner_alone(interrupted, tmp_path):
-    from neatnc_mj.cli_render import load_run, population_traces
+    from neatnc_mj.cli.render import load_run, population_traces
 
     run = tmp_path / "r"
     shutil.copytree(interrupted, run)
@@ -135,7 +135,7 @@ def ppo_run(tmp_path) -> Path:
 
 
 def test_a_ppo_model_is_loaded_without_unpickling_its_entries(ppo_run, tmp_path):
-    from neatnc_mj.ppo import load_model
+    from neatnc_mj.algos.ppo.train import load_model
 
     def poison(files: dict) -> None:  # every pickled entry would run code
         data = json.loads(files["data"])
@@ -179,7 +179,7 @@ def test_a_ppo_model_with_an_unknown_pickled_entry_is_refused(ppo_run, tmp_path,
 
 
 def test_a_ppo_model_with_hostile_weights_is_refused(ppo_run, tmp_path):
-    from neatnc_mj.ppo import PPOError, load_model
+    from neatnc_mj.algos.ppo.train import PPOError, load_model
 
     def weights(files: dict) -> None:
         buf = io.BytesIO()

@@ -9,9 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neatnc_mj.cli import main
-from neatnc_mj.evaluate import episode_phases
-from neatnc_mj.evolve import (
+from neatnc_mj.algos.neat.evolve import (
     VALIDATE_TOP,
     RunSpec,
     evaluate_genomes,
@@ -19,7 +17,9 @@ from neatnc_mj.evolve import (
     replay,
     train_set,
 )
-from neatnc_mj.io import read_signed_pickle
+from neatnc_mj.cli.main import main
+from neatnc_mj.core.io import read_signed_pickle
+from neatnc_mj.studies.evaluate import episode_phases
 
 SPEC = RunSpec(
     "random:3@40",

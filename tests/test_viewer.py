@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from neatnc_mj.evolve import RunSpec, evolve
+from neatnc_mj.algos.neat.evolve import RunSpec, evolve
 
 XVFB = shutil.which("Xvfb")
 pytestmark = pytest.mark.skipif(XVFB is None, reason="Xvfb is not installed (apt-get install xvfb)")

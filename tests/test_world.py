@@ -8,9 +8,18 @@ import mujoco
 import numpy as np
 import pytest
 
-from neatnc_mj.dynamics import from_rest
-from neatnc_mj.maze import PAPER_MAZES, paper_maze
-from neatnc_mj.robot import (
+from neatnc_mj.physics.simulator import settled_state
+from neatnc_mj.studies.dynamics import from_rest
+from neatnc_mj.world.maze import PAPER_MAZES, paper_maze
+from neatnc_mj.world.mjcf import (
+    GROUP_MARKER,
+    GROUP_OBSTACLE,
+    TIMESTEP,
+    build_model,
+    model_differences,
+    world_xml,
+)
+from neatnc_mj.world.robot import (
     OMEGA_MAX,
     RADIUS,
     ROLLING_RADIUS,
@@ -20,15 +29,6 @@ from neatnc_mj.robot import (
     asset_dir,
     commands,
     wheel_speeds,
-)
-from neatnc_mj.sim import settled_state
-from neatnc_mj.world import (
-    GROUP_MARKER,
-    GROUP_OBSTACLE,
-    TIMESTEP,
-    build_model,
-    model_differences,
-    world_xml,
 )
 
 
@@ -152,7 +152,7 @@ def test_whole_footprint_is_inside_the_body_radius() -> None:
             world = d.geom_xpos[g] + corners @ d.geom_xmat[g].reshape(3, 3).T
             reach = np.hypot(*world[:, :2].T).max()
         assert reach <= RADIUS + 1e-9, f"{name} reaches {reach:.4f} m from the centre"
-        walls_bit = 2  # the world's walls and movers have contype 2 (neatnc_mj.world)
+        walls_bit = 2  # the world's walls and movers have contype 2 (neatnc_mj.world.mjcf)
         assert bool(m.geom_conaffinity[g] & walls_bit) == (name == "chassis"), name
 
 

@@ -15,14 +15,14 @@ from typing import NamedTuple
 import numpy as np
 from gymnasium import spaces
 
-from neatnc_mj import fitness as fit
-from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.envs.maze_env import cells_space
-from neatnc_mj.maze import Maze, draw_phases
-from neatnc_mj.mazegen import resolve_maze
-from neatnc_mj.perturb import episode_seed
-from neatnc_mj.robot import RADAR_RANGE
-from neatnc_mj.sim import Live, Simulator, State
+from neatnc_mj.physics.perturb import episode_seed
+from neatnc_mj.physics.sensing.border import DEFAULT_CELLS
+from neatnc_mj.physics.simulator import Live, Simulator, State
+from neatnc_mj.task import fitness as fit
+from neatnc_mj.world.maze import Maze, draw_phases
+from neatnc_mj.world.mazegen import resolve_maze
+from neatnc_mj.world.robot import RADAR_RANGE
 
 
 class BatchStep(NamedTuple):

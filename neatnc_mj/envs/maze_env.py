@@ -9,14 +9,14 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from neatnc_mj import cells as cells_mod
-from neatnc_mj import fitness as fit
-from neatnc_mj.border import DEFAULT_CELLS
-from neatnc_mj.maze import Maze, draw_phases
-from neatnc_mj.mazegen import resolve_maze
-from neatnc_mj.perturb import episode_seed
-from neatnc_mj.robot import RADAR_RANGE
-from neatnc_mj.sim import Live, Simulator, State
+from neatnc_mj.physics.perturb import episode_seed
+from neatnc_mj.physics.sensing import cells as cells_mod
+from neatnc_mj.physics.sensing.border import DEFAULT_CELLS
+from neatnc_mj.physics.simulator import Live, Simulator, State
+from neatnc_mj.task import fitness as fit
+from neatnc_mj.world.maze import Maze, draw_phases
+from neatnc_mj.world.mazegen import resolve_maze
+from neatnc_mj.world.robot import RADAR_RANGE
 
 
 def cells_space() -> spaces.Box:
@@ -51,7 +51,7 @@ class MazeEnv(gym.Env):
     mapped exactly as the networks' outputs. An episode terminates when the robot collides or
     arrives; truncation at 1,000 steps is left to ``TimeLimit`` (``max_episode_steps``).
     ``cells`` names the border-cell model and ``radar_range`` the radar's range (m), as
-    everywhere (``neatnc_mj.border``).
+    everywhere (``neatnc_mj.physics.sensing.border``).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -196,7 +196,7 @@ class MazeEnv(gym.Env):
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
             return None
-        from neatnc_mj.renderproc import make_renderer
+        from neatnc_mj.viz.renderproc import make_renderer
 
         if self._renderer is None:
             w, h = self._render_opts["width"], self._render_opts["height"]
@@ -215,7 +215,7 @@ class MazeEnv(gym.Env):
 class RandomMazeEnv(MazeEnv):
     """``MazeEnv`` in a new maze at every reset (``NeatNC/RandomMaze-v0``).
 
-    Without ``mazes``, each reset generates a maze (``neatnc_mj.mazegen``, knobs ``cols``,
+    Without ``mazes``, each reset generates a maze (``neatnc_mj.world.mazegen``, knobs ``cols``,
     ``rows``, ``loops``, ``movers``) from a seed drawn from the env's generator, so the reset seed
     fixes the maze and its movers' phases; with ``mazes`` (a set spec such as
     ``"random:50@0,smaze"``, or a list of mazes) each reset draws one of them.
@@ -232,7 +232,7 @@ class RandomMazeEnv(MazeEnv):
         movers: int = 0,
         **kwargs: Any,
     ) -> None:
-        from neatnc_mj.mazegen import Knobs, generate, maze_set
+        from neatnc_mj.world.mazegen import Knobs, generate, maze_set
 
         self.knobs = Knobs(cols, rows, loops, movers).check()
         self.mazes = maze_set(mazes) if isinstance(mazes, str) else (list(mazes) if mazes else None)
@@ -244,7 +244,7 @@ class RandomMazeEnv(MazeEnv):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        from neatnc_mj.mazegen import generate
+        from neatnc_mj.world.mazegen import generate
 
         gym.Env.reset(self, seed=seed)
         pinned = (options or {}).get("maze")

@@ -18,11 +18,11 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
-from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.envs.batch import ACTION_SPACE, RobotBatch, observation_space
 from neatnc_mj.envs.registration import MAX_EPISODE_STEPS
-from neatnc_mj.maze import Maze
-from neatnc_mj.robot import RADAR_RANGE
+from neatnc_mj.physics.sensing.border import DEFAULT_CELLS
+from neatnc_mj.world.maze import Maze
+from neatnc_mj.world.robot import RADAR_RANGE
 
 
 class MazeVecEnv(VecEnv):
@@ -102,7 +102,7 @@ class MazeVecEnv(VecEnv):
             return [None for _ in range(self.num_envs)]
         if self.batch.state is None:
             raise RuntimeError("call reset() before render()")
-        from neatnc_mj.renderproc import make_renderer
+        from neatnc_mj.viz.renderproc import make_renderer
 
         if self._renderer is None:
             o = self._render_opts

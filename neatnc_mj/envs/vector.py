@@ -19,14 +19,14 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from neatnc_mj import fitness as fit
-from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.envs.batch import ACTION_SPACE, BatchStep, RobotBatch, observation_space
 from neatnc_mj.envs.maze_env import step_info
 from neatnc_mj.envs.registration import MAX_EPISODE_STEPS
-from neatnc_mj.maze import Maze
-from neatnc_mj.robot import RADAR_RANGE
-from neatnc_mj.sim import Live, State
+from neatnc_mj.physics.sensing.border import DEFAULT_CELLS
+from neatnc_mj.physics.simulator import Live, State
+from neatnc_mj.task import fitness as fit
+from neatnc_mj.world.maze import Maze
+from neatnc_mj.world.robot import RADAR_RANGE
 
 _TERM_KEYS = tuple((k, f"_{k}") for k in fit.TERMS)
 _INFO_KEYS = tuple(
@@ -171,7 +171,7 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         """One frame per env (``render_mode="rgb_array"``)."""
         if self.render_mode != "rgb_array":
             return None
-        from neatnc_mj.renderproc import make_renderer
+        from neatnc_mj.viz.renderproc import make_renderer
 
         if self._renderer is None:
             w, h = self._render_opts["width"], self._render_opts["height"]

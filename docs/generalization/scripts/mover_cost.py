@@ -18,7 +18,7 @@ import sys
 
 import numpy as np
 
-from neatnc_mj import episode
+from neatnc_mj.task import episode
 
 
 def charged(step, cost: float, reach: float):  # noqa: ANN001, ANN201
@@ -43,6 +43,6 @@ def charged(step, cost: float, reach: float):  # noqa: ANN001, ANN201
 if __name__ == "__main__":
     cost, reach = float(sys.argv[1]), float(sys.argv[2])
     episode.Episode.step = charged(episode.Episode.step, cost, reach)
-    from neatnc_mj.cli import main
+    from neatnc_mj.cli.main import main
 
     sys.exit(main(sys.argv[3:]))

@@ -23,11 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from neatnc_mj.evaluate import episode_phases
-from neatnc_mj.evolve import evaluate_nets
-from neatnc_mj.mazegen import maze_set
-from neatnc_mj.robot import RADIUS, V_MAX
-from neatnc_mj.runfolder import load_run
+from neatnc_mj.algos.neat.evolve import evaluate_nets
+from neatnc_mj.runs.folder import load_run
+from neatnc_mj.studies.evaluate import episode_phases
+from neatnc_mj.world.mazegen import maze_set
+from neatnc_mj.world.robot import RADIUS, V_MAX
 
 HELD = "random:100@1000:movers=1"
 REACH = 1.0

@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from neatnc_mj.evaluate import episode_phases, success_interval, summarize
-from neatnc_mj.evolve import evaluate_genomes, evaluate_nets, make_net
-from neatnc_mj.io import write_json
-from neatnc_mj.mazegen import maze_set
+from neatnc_mj.algos.neat.evolve import evaluate_genomes, evaluate_nets, make_net
+from neatnc_mj.core.io import write_json
+from neatnc_mj.studies.evaluate import episode_phases, success_interval, summarize
+from neatnc_mj.world.mazegen import maze_set
 
 VALIDATION = "random:10@500:movers=1"
 HELD = "random:100@1000:movers=1"

@@ -1,0 +1,1 @@
+"""The algorithms: a registry and one driver per family (NEAT, PPO, classical controllers)."""

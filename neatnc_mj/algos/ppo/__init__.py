@@ -1,0 +1,1 @@
+"""The deep-RL baseline: Stable-Baselines3 PPO on the maze envs."""

@@ -1,0 +1,2 @@
+"""The ``neatnc`` command: one module per command, each parsing its options and calling the
+library."""

@@ -1,0 +1,1 @@
+"""Run folders: the files a run holds, read, validated and written atomically."""

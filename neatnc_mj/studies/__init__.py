@@ -1,0 +1,2 @@
+"""What is measured with trained controllers: evaluation, sweeps, robustness, reports,
+statistics."""

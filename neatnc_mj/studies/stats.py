@@ -1,0 +1,200 @@
+"""The paper's statistical comparison of algorithms on one maze: Kruskal-Wallis on fitness and
+path length, chi-square on success, Dunn's post-hoc test and critical-difference diagrams.
+
+Every function takes the runs grouped by algorithm (``{"neat-nc": [...], "ppo": [...]}``),
+keeps the groups' order, drops NaN values and empty groups, and returns NaN where a test is
+undefined rather than raising.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy import stats as ss
+
+from neatnc_mj.algos import registry as algorithms
+
+ALGO_ORDER = algorithms.names()
+"""The registry's algorithms in its order (the paper's three first); other names follow, sorted."""
+
+
+def sort_algos(names: Iterable[str]) -> list[str]:
+    """Algorithm names in the paper's order, unknown ones after them alphabetically."""
+    names = set(names)
+    known = [a for a in ALGO_ORDER if a in names]
+    return known + sorted(names - set(ALGO_ORDER))
+
+
+def _groups(groups: Mapping[str, Sequence[float]]) -> dict[str, np.ndarray]:
+    """The non-empty groups as float arrays without NaN, in the given order."""
+    out = {}
+    for name, values in groups.items():
+        a = np.asarray(values, dtype=float).ravel()
+        a = a[~np.isnan(a)]
+        if a.size:
+            out[name] = a
+    return out
+
+
+def kruskal_undefined(groups: Mapping[str, Sequence[float]]) -> str | None:
+    """Why Kruskal-Wallis (and Dunn) cannot be computed on ``groups``; None if it can."""
+    g = _groups(groups)
+    if len(g) < 2:
+        return "fewer than 2 algorithms have values"
+    if np.ptp(np.concatenate(list(g.values()))) == 0:
+        return "all values are identical"
+    return None
+
+
+def kruskal_p(groups: Mapping[str, Sequence[float]]) -> float:
+    """Kruskal-Wallis p-value (``scipy.stats.kruskal``, tie-corrected H, chi-square with
+    k - 1 df) that the groups come from one distribution; NaN when undefined."""
+    if kruskal_undefined(groups):
+        return math.nan
+    return float(ss.kruskal(*_groups(groups).values()).pvalue)
+
+
+def contingency_table(successes: Mapping[str, Sequence[bool]]) -> pd.DataFrame:
+    """The algorithms x [success, failure] table of run counts (empty groups dropped)."""
+    rows = {a: [sum(map(bool, v)), len(v) - sum(map(bool, v))] for a, v in successes.items()}
+    rows = {a: r for a, r in rows.items() if sum(r)}
+    return pd.DataFrame.from_dict(rows, orient="index", columns=["success", "failure"])
+
+
+def chi_square_undefined(successes: Mapping[str, Sequence[bool]]) -> str | None:
+    """Why the chi-square test cannot be computed on ``successes``; None if it can."""
+    t = contingency_table(successes)
+    if len(t) < 2:
+        return "fewer than 2 algorithms have runs"
+    if not t["success"].any():
+        return "no run succeeded"
+    if not t["failure"].any():
+        return "every run succeeded"
+    return None
+
+
+def chi_square_p(successes: Mapping[str, Sequence[bool]]) -> float:
+    """Chi-square p-value of independence of algorithm and success
+    (``scipy.stats.chi2_contingency`` on the algorithms x [success, failure] table); NaN when
+    undefined. It keeps scipy's default ``correction=True``, which applies Yates' continuity
+    correction only when the table has one degree of freedom (two algorithms); with three
+    algorithms (2 df) it is Pearson's plain chi-square."""
+    if chi_square_undefined(successes):
+        return math.nan
+    return float(ss.chi2_contingency(contingency_table(successes).to_numpy()).pvalue)
+
+
+def dunn(groups: Mapping[str, Sequence[float]], p_adjust: str | None = "holm") -> pd.DataFrame:
+    """Dunn's post-hoc p-values (``scikit_posthocs.posthoc_dunn``, tie-corrected, two-sided,
+    adjusted by ``p_adjust``) as an algorithm x algorithm frame with 1 on the diagonal; all
+    off-diagonal values NaN when Kruskal-Wallis is undefined."""
+    import scikit_posthocs as sp
+
+    g = _groups(groups)
+    names = list(g)
+    if kruskal_undefined(g):
+        m = np.full((len(names), len(names)), np.nan)
+        np.fill_diagonal(m, 1.0)
+        return pd.DataFrame(m, index=names, columns=names)
+    long = pd.DataFrame(
+        {
+            "value": np.concatenate(list(g.values())),
+            "algo": np.repeat(names, [len(a) for a in g.values()]),
+        }
+    )
+    p = sp.posthoc_dunn(long, val_col="value", group_col="algo", p_adjust=p_adjust, sort=False)
+    return p.loc[names, names].astype(float)
+
+
+def mean_ranks(groups: Mapping[str, Sequence[float]], higher_is_better: bool) -> dict[str, float]:
+    """Each algorithm's mean rank in the pooled sample (``scipy.stats.rankdata``, ties get the
+    average rank), rank 1 being the best value: what a critical-difference diagram places."""
+    g = _groups(groups)
+    if not g:
+        return {}
+    pooled = np.concatenate(list(g.values()))
+    ranks = ss.rankdata(-pooled if higher_is_better else pooled)
+    parts = np.split(ranks, np.cumsum([len(a) for a in g.values()])[:-1])
+    return {name: float(r.mean()) for name, r in zip(g, parts, strict=True)}
+
+
+def cd_diagram(
+    groups: Mapping[str, Sequence[float]],
+    higher_is_better: bool,
+    path: str | Path,
+    title: str,
+    alpha: float = 0.05,
+) -> Path:
+    """Write a critical-difference diagram PNG (``scikit_posthocs.critical_difference_diagram``)
+    of the algorithms' mean ranks; a bar joins algorithms whose Dunn (Holm) p-value is above
+    ``alpha``. An undefined Dunn test counts as no difference."""
+    import scikit_posthocs as sp
+
+    from neatnc_mj.viz.plots import new_figure, save_png
+
+    ranks = mean_ranks(groups, higher_is_better)
+    if not ranks:
+        raise ValueError(f"{title}: no values to rank")
+    sig = dunn(groups).fillna(1.0)
+    fig = new_figure(6.0, 1.2 + 0.35 * len(ranks))
+    ax = fig.subplots()
+    sp.critical_difference_diagram(
+        ranks,
+        sig,
+        alpha=alpha,
+        ax=ax,
+        label_fmt_left="{label} ({rank:.2f})",
+        label_fmt_right="({rank:.2f}) {label}",
+    )
+    ax.set_title(f"{title}\nmean rank (1 = best); bar: Dunn-Holm p > {alpha:g}", pad=18)
+    return save_png(fig, path)
+
+
+def maze_tests(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The paper's three tests on the rows of one maze: ``fitness``, ``path`` (Kruskal-Wallis;
+    path lengths of the successful runs only: a run that crashes at once has a short path)
+    and ``success`` (chi-square) p-values, ``n`` runs per algorithm, ``algos`` in the paper's
+    order, and ``undefined``: for each test, why it is NaN (None when it is defined)."""
+    mazes = {r.get("maze") for r in rows}
+    if len(mazes) > 1:
+        raise ValueError(f"maze_tests takes the rows of one maze, got mazes {sorted(mazes)}")
+    algos = sort_algos(r["algo"] for r in rows)
+    fitness = by_algo(rows, "fitness", algos)
+    path = successful_paths(rows, algos)
+    success = {a: [bool(r.get("success")) for r in rows if r["algo"] == a] for a in algos}
+    return {
+        "algos": algos,
+        "n": {a: len(v) for a, v in success.items()},
+        "fitness": kruskal_p(fitness),
+        "path": kruskal_p(path),
+        "success": chi_square_p(success),
+        "undefined": {
+            "fitness": kruskal_undefined(fitness),
+            "path": kruskal_undefined(path),
+            "success": chi_square_undefined(success),
+        },
+    }
+
+
+def successful_paths(
+    rows: Sequence[Mapping[str, Any]], algos: Sequence[str] | None = None
+) -> dict[str, list[float]]:
+    """Path lengths (cm) of the runs that reached the goal, grouped by algorithm."""
+    algos = sort_algos(r["algo"] for r in rows) if algos is None else algos
+    return by_algo([r for r in rows if r.get("success")], "path_length", algos)
+
+
+def by_algo(
+    rows: Sequence[Mapping[str, Any]], field: str, algos: Sequence[str] | None = None
+) -> dict[str, list[float]]:
+    """The numeric ``field`` of the rows grouped by algorithm (missing values skipped)."""
+    algos = sort_algos(r["algo"] for r in rows) if algos is None else algos
+    return {
+        a: [float(r[field]) for r in rows if r["algo"] == a and r.get(field) is not None]
+        for a in algos
+    }
