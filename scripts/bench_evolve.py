@@ -40,8 +40,10 @@ from typing import Any
 import mujoco
 from mujoco import rollout
 
-from neatnc_mj.algos.neat import evolve as evolve_mod
-from neatnc_mj.algos.neat.evolve import WORKER_START, GenerationTime, Progress, RunSpec, evolve
+from neatnc_mj.algos.neat import evaluator as evolve_mod
+from neatnc_mj.algos.neat.evaluator import WORKER_START
+from neatnc_mj.algos.neat.evolve import GenerationTime, Progress, evolve
+from neatnc_mj.algos.neat.spec import RunSpec
 
 _FIRST_USE = """
 import time

@@ -13,7 +13,9 @@ import json
 import sys
 from pathlib import Path
 
-from neatnc_mj.algos.neat.evolve import EvolveError, replay, version_note
+from neatnc_mj.algos.neat.config import EvolveError
+from neatnc_mj.algos.neat.replay import replay
+from neatnc_mj.runs.provenance import version_note
 
 
 def main(argv: list[str] | None = None) -> int:

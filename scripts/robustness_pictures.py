@@ -35,7 +35,7 @@ def episode(target: str, seed: int, perturb: str | None):
         algo, name = target.split("@")
         maze = resolve_maze(name)
         return maze, drive(algo, maze, seed, record=True, perturb=perturb)
-    from neatnc_mj.algos.neat.evolve import evaluate_nets
+    from neatnc_mj.algos.neat.evaluator import evaluate_nets
 
     info = load_run(target)
     spec, maze = info.spec, info.maze

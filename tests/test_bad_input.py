@@ -14,7 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from neatnc_mj.algos.neat.evolve import RunSpec, evolve
+from neatnc_mj.algos.neat.evolve import evolve
+from neatnc_mj.algos.neat.spec import RunSpec
 from neatnc_mj.cli.main import main
 from neatnc_mj.core.io import folder_lock
 

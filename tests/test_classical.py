@@ -12,7 +12,7 @@ import pytest
 
 from neatnc_mj.algos import registry as algorithms
 from neatnc_mj.algos.classical import controllers as classical
-from neatnc_mj.algos.neat import evolve
+from neatnc_mj.algos.neat import config as evolve
 from neatnc_mj.cli.main import main
 from neatnc_mj.physics.sensing.cells import N_CELLS, PLACE
 from neatnc_mj.studies import experiment, report, stats

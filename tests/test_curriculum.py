@@ -9,7 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from neatnc_mj.algos.neat.evolve import RunSpec, evolve, replay
+from neatnc_mj.algos.neat.evolve import evolve
+from neatnc_mj.algos.neat.replay import replay
+from neatnc_mj.algos.neat.spec import RunSpec
 from neatnc_mj.cli.main import main
 from neatnc_mj.world.mazegen import set_names
 

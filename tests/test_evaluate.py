@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neatnc_mj.algos.neat.evolve import evaluate_nets, load_winner
+from neatnc_mj.algos.neat.evaluator import evaluate_nets
+from neatnc_mj.algos.neat.replay import load_winner
 from neatnc_mj.cli.main import main
 from neatnc_mj.envs import MazeEnv
 from neatnc_mj.studies.evaluate import episode_phases, success_interval

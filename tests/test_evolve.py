@@ -10,15 +10,10 @@ from pathlib import Path
 import mujoco
 import pytest
 
-from neatnc_mj.algos.neat.evolve import (
-    EvolveError,
-    Progress,
-    RunSpec,
-    evolve,
-    load_config,
-    make_net,
-    replay,
-)
+from neatnc_mj.algos.neat.config import EvolveError, load_config, make_net
+from neatnc_mj.algos.neat.evolve import Progress, evolve
+from neatnc_mj.algos.neat.replay import replay
+from neatnc_mj.algos.neat.spec import RunSpec
 from neatnc_mj.cli.main import main
 
 TINY = RunSpec(maze="smaze", algo="neat-nc", generations=2, pop=6, seed=3)
@@ -156,7 +151,7 @@ def test_bad_inputs_get_one_clear_line(tmp_path: Path, capsys: pytest.CaptureFix
 
 
 def load_config_text(algo: str) -> str:
-    from neatnc_mj.algos.neat.evolve import default_config_path
+    from neatnc_mj.algos.neat.config import default_config_path
 
     return default_config_path(algo).read_text()
 
@@ -186,7 +181,7 @@ def test_cli_evolve_and_replay(tmp_path: Path, capsys: pytest.CaptureFixture[str
 
 
 def test_recorded_phases_are_the_seeded_ones(tmp_path: Path) -> None:
-    from neatnc_mj.algos.neat.evolve import generation_phases
+    from neatnc_mj.algos.neat.state import generation_phases
 
     evolve(RunSpec("zigzag", "neat", generations=2, pop=4, seed=9), tmp_path / "r", workers=1)
     stats = json.loads((tmp_path / "r" / "stats.json").read_text())
@@ -198,7 +193,7 @@ def _config_with(tmp_path: Path, **values: str) -> Path:
     """The shipped NEAT-NC config with some [NEAT] / [DefaultStagnation] values replaced."""
     import re
 
-    from neatnc_mj.algos.neat.evolve import default_config_path
+    from neatnc_mj.algos.neat.config import default_config_path
 
     text = default_config_path("neat-nc").read_text()
     for key, value in values.items():
@@ -311,7 +306,7 @@ def test_workers_end_under_the_cli_sigterm_handler() -> None:
     import signal
     from importlib import resources
 
-    from neatnc_mj.algos.neat.evolve import Evaluator
+    from neatnc_mj.algos.neat.evaluator import Evaluator
     from neatnc_mj.cli.main import main as cli
     from neatnc_mj.world.mazegen import resolve_maze
 

@@ -88,7 +88,9 @@ def test_the_geodesic_fitness_pays_the_way_round_not_the_push_into_the_wall() ->
 def test_an_evolution_run_with_the_geodesic_fitness_records_and_replays_it(tmp_path) -> None:
     import json
 
-    from neatnc_mj.algos.neat.evolve import RunSpec, evolve, replay
+    from neatnc_mj.algos.neat.evolve import evolve
+    from neatnc_mj.algos.neat.replay import replay
+    from neatnc_mj.algos.neat.spec import RunSpec
 
     r = evolve(RunSpec("zigzag", "neat-nc", 1, 6, seed=3, fitness="geodesic"), tmp_path / "g",
                workers=1)  # fmt: skip

@@ -8,7 +8,7 @@ import pytest
 from test_popnet import evolved
 
 from neatnc_mj.algos import registry as algorithms
-from neatnc_mj.algos.neat.evolve import make_net
+from neatnc_mj.algos.neat.config import make_net
 from neatnc_mj.physics.simulator import Simulator
 from neatnc_mj.task.episode import Episode, EpisodeResult
 from neatnc_mj.world.maze import reset_phases
@@ -118,7 +118,7 @@ def test_an_idle_worker_takes_running_robots_and_every_result_stays() -> None:
     back), and every genome's result is the one-worker result bit for bit."""
     from importlib import resources
 
-    from neatnc_mj.algos.neat.evolve import Evaluator
+    from neatnc_mj.algos.neat.evaluator import Evaluator
 
     _, genomes = evolved("neat-nc", 3, ["tanh", "relu", "sigmoid"], ["sum", "product"])
     path = str(resources.files("neatnc_mj") / "configs" / "neat-nc.ini")
@@ -152,7 +152,7 @@ def test_a_worker_that_fails_while_another_waits_fails_the_batch_at_once(monkeyp
     import signal
     from importlib import resources
 
-    from neatnc_mj.algos.neat.evolve import Evaluator
+    from neatnc_mj.algos.neat.evaluator import Evaluator
     from neatnc_mj.physics.simulator import SimulationError
 
     _, genomes = evolved("neat-nc", 3, ["tanh", "relu", "sigmoid"], ["sum", "product"])

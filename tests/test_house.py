@@ -137,7 +137,9 @@ def test_no_dispatch_on_a_family_outside_algos() -> None:
 
 
 def test_no_module_is_over_the_line() -> None:
-    long = {m: n for m, f in modules().items() if (n := len(f.read_text().splitlines())) > MAX_LINES}
+    long = {
+        m: n for m, f in modules().items() if (n := len(f.read_text().splitlines())) > MAX_LINES
+    }
     assert long == {}
 
 
@@ -166,7 +168,24 @@ def test_the_rules_can_fail() -> None:
     ]
     assert upward({"neatnc_mj.algos.registry": {"neatnc_mj.world.maze"}}) == []
     branch = ast.parse("if algo.family == 'ppo':\n    pass\nif kind == 'classical':\n    pass\n")
-    assert family_dispatch(branch) == [1, 1, 3]
+    assert sorted(family_dispatch(branch)) == [1, 1, 3]
     assert family_dispatch(ast.parse("x = get(name).drive()")) == []
     assert run_file_names(ast.parse("p = out / 'winner.json'")) == ["winner.json"]
     assert run_file_names(ast.parse("p = out / 'notes.txt'")) == []
+
+
+def test_an_old_pickle_finds_its_class_in_its_new_home() -> None:
+    """A checkpoint written before the floors names ``neatnc_mj.evolve.RunSpec``: it loads."""
+    import pickle
+
+    from neatnc_mj.algos.neat.spec import RunSpec
+    from neatnc_mj.core import moved
+
+    spec = RunSpec("smaze", "neat-nc", seed=3)
+    new = pickle.dumps(spec, protocol=2)
+    old = new.replace(b"cneatnc_mj.algos.neat.spec\nRunSpec\n", b"cneatnc_mj.evolve\nRunSpec\n")
+    assert old != new
+    assert moved.loads(old) == spec
+    assert moved.new_home("neatnc_mj.evolve", "RunSpec") == "neatnc_mj.algos.neat.spec"
+    assert moved.new_home("neatnc_mj.sim", "Simulator") == "neatnc_mj.physics.simulator"
+    assert moved.new_home("neat.genome", "DefaultGenome") == "neat.genome"  # not ours: as is

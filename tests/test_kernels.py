@@ -26,7 +26,7 @@ import pytest
 from plain_path import TWINS, plain_path
 from test_popnet import evolved
 
-from neatnc_mj.algos.neat.evolve import make_net
+from neatnc_mj.algos.neat.config import make_net
 from neatnc_mj.physics import kernels
 from neatnc_mj.physics import simulator as sim_mod
 from neatnc_mj.physics.sensing import cells

@@ -9,14 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neatnc_mj.algos.neat.evolve import (
-    EvolveError,
-    RunSpec,
-    evaluate_genomes,
-    evolve,
-    replay,
-    train_set,
-)
+from neatnc_mj.algos.neat.config import EvolveError
+from neatnc_mj.algos.neat.evaluator import evaluate_genomes
+from neatnc_mj.algos.neat.evolve import evolve
+from neatnc_mj.algos.neat.replay import replay
+from neatnc_mj.algos.neat.spec import RunSpec
+from neatnc_mj.algos.neat.state import train_set
 from neatnc_mj.cli.main import main
 from neatnc_mj.core.io import read_signed_pickle
 

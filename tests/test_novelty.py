@@ -5,13 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 from neatnc_mj.algos.neat import novelty as nv
+from neatnc_mj.task import arena
 
 
 def test_cells_cover_the_arena_and_clip_at_its_edges() -> None:
-    assert nv.grid_shape((8.0, 6.0)) == (8, 6)
-    assert nv.grid_shape((8.5, 6.0)) == (9, 6)
+    assert arena.grid_shape((8.0, 6.0)) == (8, 6)
+    assert arena.grid_shape((8.5, 6.0)) == (9, 6)
     xy = np.array([[0.1, 0.1], [7.99, 5.99], [3.5, 2.2], [-0.3, 9.0]])
-    np.testing.assert_array_equal(nv.cell_index(xy, (8.0, 6.0)), [0, 47, 19, 40])
+    np.testing.assert_array_equal(arena.cell_index(xy, (8.0, 6.0)), [0, 47, 19, 40])
 
 
 def test_novelty_is_the_mean_distance_to_the_nearest_others() -> None:
@@ -47,7 +48,9 @@ def test_a_novelty_run_breeds_for_novelty_keeps_the_fitness_winner_and_resumes_e
 
     import pytest
 
-    from neatnc_mj.algos.neat.evolve import RunSpec, evolve, replay
+    from neatnc_mj.algos.neat.evolve import evolve
+    from neatnc_mj.algos.neat.replay import replay
+    from neatnc_mj.algos.neat.spec import RunSpec
 
     spec = RunSpec(
         "random:2@40", "neat-nc", 3, 8, 1, train_mazes="random:2@40:movers=1", novelty=True

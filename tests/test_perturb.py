@@ -318,7 +318,9 @@ def _neatnc(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 def test_evolve_under_perturbation_replays_and_at_nominal_is_the_nominal_run(
     tmp_path: Path,
 ) -> None:
-    from neatnc_mj.algos.neat.evolve import RunSpec, evolve, replay
+    from neatnc_mj.algos.neat.evolve import evolve
+    from neatnc_mj.algos.neat.replay import replay
+    from neatnc_mj.algos.neat.spec import RunSpec
 
     base = RunSpec("smaze", generations=2, pop=8, seed=3)
     nominal = evolve(base, tmp_path / "n", workers=1)
@@ -422,7 +424,8 @@ def test_cli_refuses_bad_perturbations_in_one_line(tmp_path: Path, args, says: s
 
 @pytest.fixture(scope="module")
 def perturbed_run(tmp_path_factory) -> Path:
-    from neatnc_mj.algos.neat.evolve import RunSpec, evolve
+    from neatnc_mj.algos.neat.evolve import evolve
+    from neatnc_mj.algos.neat.spec import RunSpec
 
     out = tmp_path_factory.mktemp("pr") / "run"
     evolve(RunSpec("smaze", generations=1, pop=6, seed=1, perturb="flip=0.05"), out, workers=1)
@@ -477,7 +480,9 @@ def test_a_run_trained_under_perturbation_has_its_own_curve(perturbed_run: Path)
 
 
 def test_several_episodes_per_generation_average_and_replay(tmp_path: Path) -> None:
-    from neatnc_mj.algos.neat.evolve import RunSpec, evolve, replay
+    from neatnc_mj.algos.neat.evolve import evolve
+    from neatnc_mj.algos.neat.replay import replay
+    from neatnc_mj.algos.neat.spec import RunSpec
     from neatnc_mj.studies.robustness import targets
 
     spec = RunSpec("smaze", generations=1, pop=6, seed=2, perturb="flip=0.05",

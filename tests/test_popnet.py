@@ -11,7 +11,7 @@ from neat.activations import tanh_activation
 from neat.aggregations import sum_aggregation
 from neat.nn import FeedForwardNetwork
 
-from neatnc_mj.algos.neat.evolve import load_config, make_net
+from neatnc_mj.algos.neat.config import load_config, make_net
 from neatnc_mj.task.episode import evaluate
 from neatnc_mj.task.popnet import PopulationNet, supported
 from neatnc_mj.world.mazegen import resolve_maze

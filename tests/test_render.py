@@ -17,7 +17,8 @@ import imageio.v2 as iio
 import numpy as np
 import pytest
 
-from neatnc_mj.algos.neat.evolve import RunSpec, evolve
+from neatnc_mj.algos.neat.evolve import evolve
+from neatnc_mj.algos.neat.spec import RunSpec
 from neatnc_mj.cli.main import main
 from neatnc_mj.cli.render import load_run, winner_trace
 from neatnc_mj.physics.sensing.cells import HEAD, SPEED

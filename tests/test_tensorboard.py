@@ -9,7 +9,8 @@ import pytest
 pytest.importorskip("tensorboard")
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator  # noqa: E402
 
-from neatnc_mj.algos.neat.evolve import Progress, RunSpec, evolve  # noqa: E402
+from neatnc_mj.algos.neat.evolve import Progress, evolve  # noqa: E402
+from neatnc_mj.algos.neat.spec import RunSpec
 from neatnc_mj.algos.ppo.train import PPOSpec, train_ppo  # noqa: E402
 from neatnc_mj.studies.experiment import Budget, plan, run_experiment  # noqa: E402
 

@@ -9,14 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neatnc_mj.algos.neat.evolve import (
-    VALIDATE_TOP,
-    RunSpec,
-    evaluate_genomes,
-    evolve,
-    replay,
-    train_set,
-)
+from neatnc_mj.algos.neat.evaluator import evaluate_genomes
+from neatnc_mj.algos.neat.evolve import evolve
+from neatnc_mj.algos.neat.replay import replay
+from neatnc_mj.algos.neat.spec import VALIDATE_TOP, RunSpec
+from neatnc_mj.algos.neat.state import train_set
 from neatnc_mj.cli.main import main
 from neatnc_mj.core.io import read_signed_pickle
 from neatnc_mj.studies.evaluate import episode_phases

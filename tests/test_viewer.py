@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from neatnc_mj.algos.neat.evolve import RunSpec, evolve
+from neatnc_mj.algos.neat.evolve import evolve
+from neatnc_mj.algos.neat.spec import RunSpec
 
 XVFB = shutil.which("Xvfb")
 pytestmark = pytest.mark.skipif(XVFB is None, reason="Xvfb is not installed (apt-get install xvfb)")

@@ -46,7 +46,8 @@ def _summary(result: dict[str, Any], out: Path) -> str:
 def cmd_evolve(args: argparse.Namespace) -> None:
     from tqdm import tqdm
 
-    from neatnc_mj.algos.neat.evolve import Progress, RunSpec, evolve
+    from neatnc_mj.algos.neat.evolve import Progress, evolve
+    from neatnc_mj.algos.neat.spec import RunSpec
 
     if args.resume:
         out = Path(args.resume)
@@ -118,7 +119,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
 
 
 def cmd_replay(args: argparse.Namespace) -> None:
-    from neatnc_mj.algos.neat.evolve import replay
+    from neatnc_mj.algos.neat.replay import replay
 
     r = replay(args.run)
     terms = ", ".join(f"{k} {v:.1f}" for k, v in r["terms"].items())

@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from neatnc_mj.core import moved
 from neatnc_mj.core.errors import NeatncError
 
 
@@ -186,7 +187,7 @@ def read_signed_pickle(path: str | Path, trust: bool = False, flag: str = "--tru
     )
     signed = head == SIGNED and raw[len(SIGNED) + 64 : len(SIGNED) + 65] == b"\n"
     if signed and hmac.compare_digest(mac, _mac(data)):
-        return pickle.loads(data)
+        return moved.loads(data)
     if not trust:
         why = (
             "does not match its signature (changed, truncated, or signed by another key)"
@@ -197,4 +198,4 @@ def read_signed_pickle(path: str | Path, trust: bool = False, flag: str = "--tru
             f"{p} {why}: reading it could run code ({key_path()} signs your own runs); "
             f"if you trust where it came from, pass {flag}"
         )
-    return pickle.loads(data if signed else raw)
+    return moved.loads(data if signed else raw)

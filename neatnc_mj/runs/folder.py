@@ -96,7 +96,8 @@ def _missing(p: Path, names: tuple[str, ...], what: str) -> None:
 
 
 def _load_neat_run(p: Path, spec: dict[str, Any]) -> RunInfo:
-    from neatnc_mj.algos.neat.evolve import EvolveError, load_winner
+    from neatnc_mj.algos.neat.config import EvolveError
+    from neatnc_mj.algos.neat.replay import load_winner
 
     _missing(p, ("maze.json", "config.ini", "winner.json", "stats.json"), "run")
     try:

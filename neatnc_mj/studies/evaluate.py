@@ -90,7 +90,7 @@ def evaluate_run(
 
     pert = parse_perturb(perturb)
     perturb = pert.spec if pert is not None else None
-    from neatnc_mj.algos.neat.evolve import evaluate_nets
+    from neatnc_mj.algos.neat.evaluator import evaluate_nets
     from neatnc_mj.task.episode import Trace
 
     if phases < 1:

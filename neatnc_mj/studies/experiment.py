@@ -197,7 +197,8 @@ def run_job(job: Job, root: str) -> dict[str, Any]:
             )  # fmt: skip
             result = train_ppo(spec, folder, tensorboard=tb)
     else:
-        from neatnc_mj.algos.neat.evolve import RunSpec, evolve
+        from neatnc_mj.algos.neat.evolve import evolve
+        from neatnc_mj.algos.neat.spec import RunSpec
 
         if (folder / "checkpoint.pkl").is_file():
             _check_stored(folder, job)
@@ -294,7 +295,7 @@ class Results:
     def register(self, jobs: Sequence[Job]) -> None:
         """Record the sweep's budgets in ``experiment.json``; refuse a budget that differs from
         the one this folder's earlier runs of an algorithm had."""
-        from neatnc_mj.algos.neat.evolve import versions
+        from neatnc_mj.runs.provenance import versions
 
         meta = self._meta()
         for job in jobs:

@@ -52,7 +52,7 @@ def _options(spec: dict[str, Any]) -> dict[str, Any]:
 
 def _mismatch(message: str, strict: bool, run: Path | None = None) -> None:
     if run is not None:
-        from neatnc_mj.algos.neat.evolve import version_note
+        from neatnc_mj.runs.provenance import version_note
 
         message += version_note(run)
     if strict:
@@ -97,7 +97,7 @@ def winner_trace(info: RunInfo, strict: bool = True) -> Trace:
         what = "the deterministic policy"
         _checked(info, float(ep["fitness"]), float(w["fitness"]), what, strict, POLICY_RTOL)
         return trace
-    from neatnc_mj.algos.neat.evolve import evaluate_nets
+    from neatnc_mj.algos.neat.evaluator import evaluate_nets
 
     opts = with_perturb_seed(_options(info.spec), w.get("perturb_seeds", [None])[0])
     res = evaluate_nets(info.maze, algo, [w["net"]], w["phases"], record=[0], options=opts)
@@ -110,7 +110,7 @@ def population_traces(info: RunInfo, trust: bool = False) -> list[Trace]:
     (none for a PPO run, which has one policy). The population is in ``checkpoint.pkl``, a
     pickle, read only if this user's key signed it (or with ``trust``); otherwise, or where
     there is none (an exported folder), the winner is drawn alone, with a warning."""
-    from neatnc_mj.algos.neat.evolve import evaluate_genomes
+    from neatnc_mj.algos.neat.evaluator import evaluate_genomes
     from neatnc_mj.core.io import UntrustedFile, read_signed_pickle
 
     algo = info.spec["algo"]
@@ -138,7 +138,7 @@ def population_traces(info: RunInfo, trust: bool = False) -> list[Trace]:
         if "phases" in last:
             phases = np.asarray(last["phases"], dtype=np.float64)
         else:  # a run from before the phases were recorded: draw them again from the seed
-            from neatnc_mj.algos.neat.evolve import generation_phases
+            from neatnc_mj.algos.neat.state import generation_phases
 
             phases = generation_phases(
                 int(info.spec["seed"]), len(info.maze.movers), int(last["generation"])
@@ -172,7 +172,7 @@ def multi_traces(info: RunInfo, strict: bool = True) -> list[Trace]:
     fitness is checked against the stored one."""
     import copy
 
-    from neatnc_mj.algos.neat.evolve import evaluate_nets
+    from neatnc_mj.algos.neat.evaluator import evaluate_nets
 
     w, traces, fits = info.winner, [], []
     base = copy.deepcopy(w["net"])  # each episode starts from the network's fresh state

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from neatnc_mj.algos.neat.evolve import evaluate_genomes, evaluate_nets, make_net
+from neatnc_mj.algos.neat.config import make_net
+from neatnc_mj.algos.neat.evaluator import evaluate_genomes, evaluate_nets
 from neatnc_mj.core.io import write_json
 from neatnc_mj.studies.evaluate import episode_phases, success_interval, summarize
 from neatnc_mj.world.mazegen import maze_set

@@ -76,8 +76,8 @@ def run_classical(
     perturb: str | None = None,
 ) -> dict[str, Any]:
     """Drive ``algo`` once in ``maze_name`` and write its run folder ``out``; its result."""
-    from neatnc_mj.algos.neat.evolve import versions
     from neatnc_mj.physics.perturb import parse_perturb
+    from neatnc_mj.runs.provenance import versions
 
     algorithms.get(algo, ("classical",), "classical controller")
     try:

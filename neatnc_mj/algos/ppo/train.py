@@ -256,7 +256,7 @@ def train_ppo(
     sb3 = _sb3()
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from neatnc_mj.algos.neat.evolve import versions
+    from neatnc_mj.runs.provenance import versions
 
     out = Path(out)
     if resume:

@@ -1,0 +1,88 @@
+"""What an evolution run is asked for (RunSpec), and the episodes that validate its winner."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from neatnc_mj.physics.perturb import reset_seed
+from neatnc_mj.physics.sensing.border import DEFAULT_CELLS
+from neatnc_mj.world.maze import Maze, reset_phases
+from neatnc_mj.world.robot import RADAR_RANGE
+
+# ---------------------------------------------------------------- the run
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """What defines a run (stored in ``run.json``)."""
+
+    maze: str
+    algo: str = "neat-nc"
+    generations: int = 10
+    pop: int = 50
+    seed: int = 0
+    cells: str = DEFAULT_CELLS
+    """The border-cell model (``neatnc_mj.physics.sensing.border``); NEAT-NC's input."""
+    radar_range: float = RADAR_RANGE
+    """Range (m) of the radar, vanilla NEAT's input."""
+    motion: str = "physics"
+    """``physics`` (MuJoCo), or ``kinematic``: the paper's 2D kinematics (a study factor)."""
+    train_mazes: str | None = None
+    """A maze set (``neatnc_mj.world.mazegen.maze_set``) to train in instead of ``maze``: every
+    generation each genome drives in the same ``mazes_per_generation`` mazes drawn from it."""
+    mazes_per_generation: int = 1
+    fitness: str = "paper"
+    """``paper`` or ``geodesic`` (``neatnc_mj.task.fitness.FITNESSES``)."""
+    curriculum_mazes: str | None = None
+    """With ``train_mazes``: a set (smaller mazes, say) that the first ``curriculum_generations``
+    generations draw their mazes from instead."""
+    curriculum_generations: int = 0
+    validation_mazes: str | None = None
+    """A maze set that picks the winner: every generation its ``VALIDATE_TOP`` best genomes drive
+    in each of these mazes (one fixed mover draw each), and the winner is the genome with the
+    best mean fitness there over the run, not the luckiest on its own training draw."""
+    novelty: bool = False
+    """Novelty search (``neatnc_mj.algos.neat.novelty``): genomes are bred for the novelty of their
+    behaviour (where they end, which cells they pass); the fitness still picks the winner."""
+    perturb: str | None = None
+    """Perturbations trained under (``neatnc_mj.physics.perturb``; domain randomisation): each
+    generation's episodes draw theirs from a seed of the run's own generator."""
+    episodes_per_generation: int = 1
+    """Episodes each genome drives in ``maze`` every generation (each its own movers and
+    perturbations), its fitness their mean: a less noisy fitness under randomisation."""
+
+    @property
+    def options(self) -> dict[str, Any]:
+        """The episode's options of this run (simulator and fitness)."""
+        opts = {"cells": self.cells, "radar_range": self.radar_range, "motion": self.motion}
+        opts |= {"fitness": self.fitness} if self.fitness != "paper" else {}
+        opts |= {"perturb": self.perturb} if self.perturb else {}
+        return opts | ({"passed_cells": True} if self.novelty else {})
+
+    def stored(self) -> dict[str, Any]:
+        """What ``run.json`` holds of the spec (without ``perturb`` and
+        ``episodes_per_generation`` where they are the default, as before they existed)."""
+        d = asdict(self)
+        if not self.perturb:
+            del d["perturb"]
+        if self.episodes_per_generation == 1:
+            del d["episodes_per_generation"]
+        return d
+
+
+VALIDATE_TOP = 5
+"""Genomes of each generation (its best on the training draw) that drive in the validation set."""
+
+
+def validation_episodes(
+    mazes: Sequence[Maze], perturbed: bool = False
+) -> list[tuple[Maze, np.ndarray]]:
+    """The fixed validation episodes: each maze once, movers (and, ``perturbed``, the
+    perturbations) as ``MazeEnv.reset(seed=0)``."""
+    if perturbed:
+        return [(m, reset_phases(m, 0), reset_seed(len(m.movers), 0)) for m in mazes]
+    return [(m, reset_phases(m, 0)) for m in mazes]
