@@ -159,7 +159,7 @@ def tables(runs: dict[str, list]) -> str:
 
 def pictures(runs: dict[str, list], out: Path, n: int = 6) -> list[Path]:
     """The ``n`` best and ``n`` worst held-out episodes of each algorithm's best run."""
-    from neatnc_mj.runs.folder import load_run
+    from neatnc_mj.algos import load_run
     from neatnc_mj.studies.evaluate import evaluate_run
     from neatnc_mj.viz.mazeplot import grid_png
     from neatnc_mj.world.mazegen import maze_set

@@ -27,7 +27,7 @@ from neatnc_mj.world.mazegen import resolve_maze  # noqa: E402
 
 def episode(target: str, seed: int, perturb: str | None):
     """One recorded episode: (maze, EpisodeResult)."""
-    from neatnc_mj.runs.folder import load_run
+    from neatnc_mj.algos import load_run
 
     if "@" in target:
         from neatnc_mj.algos.classical.baseline import drive

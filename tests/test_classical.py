@@ -32,7 +32,7 @@ def cells(border=(), goal_cell=None, bearing=0.0) -> list[float]:
 def test_every_caller_takes_its_names_from_the_registry() -> None:
     assert tuple(evolve.ALGOS) == algorithms.names("neat") == ("neat-nc", "neat")
     assert experiment.ALGO_NAMES == stats.ALGO_ORDER == algorithms.names()
-    assert report.ALGO_LABELS["wall-follower"] == "wall follower"
+    assert report._label("wall-follower") == "wall follower"
     assert algorithms.names("classical") == ("wall-follower", "bug2")
     labels = [a.label for a in algorithms.REGISTRY.values()]
     assert len(set(labels)) == len(labels)
@@ -93,8 +93,8 @@ def test_classical_controllers_drive_in_physics() -> None:
 def test_a_classical_sweep_reports_evaluates_and_renders(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    from neatnc_mj.algos import load_run
     from neatnc_mj.cli.render import winner_trace
-    from neatnc_mj.runs.folder import load_run
 
     out = tmp_path / "grid"
     argv = ["experiment", "--algos", "wall-follower,bug2", "--mazes", "dynamic"]

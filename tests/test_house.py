@@ -90,11 +90,12 @@ def family_dispatch(tree: ast.AST) -> list[int]:
 
 
 def run_file_names(tree: ast.AST) -> list[str]:
-    """The run files a module names in a string."""
+    """The run files a module names as a path: a string that is a run file's name, or that ends
+    in ``/`` and one. Prose that mentions one (a docstring, a help text) is not a path."""
     out = []
     for n in ast.walk(tree):
         if isinstance(n, ast.Constant) and isinstance(n.value, str):
-            out += [f for f in RUN_FILES if f in n.value]
+            out += [f for f in RUN_FILES if n.value == f or n.value.endswith("/" + f)]
     return out
 
 
@@ -171,7 +172,9 @@ def test_the_rules_can_fail() -> None:
     assert sorted(family_dispatch(branch)) == [1, 1, 3]
     assert family_dispatch(ast.parse("x = get(name).drive()")) == []
     assert run_file_names(ast.parse("p = out / 'winner.json'")) == ["winner.json"]
+    assert run_file_names(ast.parse("p = f'{out}/stats.json'")) == ["stats.json"]
     assert run_file_names(ast.parse("p = out / 'notes.txt'")) == []
+    assert run_file_names(ast.parse("def f():\n    'writes winner.json'\n")) == []
 
 
 def test_an_old_pickle_finds_its_class_in_its_new_home() -> None:

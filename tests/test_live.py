@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from neatnc_mj.algos import load_run
 from neatnc_mj.algos.classical.baseline import run_classical
-from neatnc_mj.runs.folder import load_run
 from neatnc_mj.studies.traces import winner_trace
 from neatnc_mj.studies.viewer import _policy, live_sim, live_step
 

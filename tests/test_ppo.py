@@ -212,7 +212,7 @@ def test_a_recurrent_run_trains_loads_and_keeps_its_memory(
 
     assert ep["fitness"] == episode(forget=False) != episode(forget=True)
     # the live viewer's controller is the same policy, memory and all, new at each episode
-    from neatnc_mj.runs.folder import load_run
+    from neatnc_mj.algos import load_run
     from neatnc_mj.studies.viewer import _policy
 
     act, obs = _policy(load_run(run)), np.linspace(0, 1, 21)

@@ -11,13 +11,22 @@ choices from here, so adding an algorithm is one entry (and, for a new family, i
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from neatnc_mj.core.errors import NeatncError
 
 FAMILIES = ("neat", "ppo", "classical")
+DRIVERS = {
+    "neat": "neatnc_mj.algos.neat.driver:NeatDriver",
+    "ppo": "neatnc_mj.algos.ppo.driver:PPODriver",
+    "classical": "neatnc_mj.algos.classical.driver:ClassicalDriver",
+}
+"""Each family's driver (``neatnc_mj.algos.driver.Driver``), imported when first asked for, so
+the command line starts without importing MuJoCo or torch."""
+_DRIVERS: dict[str, Any] = {}
 
 
 class AlgorithmError(NeatncError, ValueError):
@@ -39,18 +48,33 @@ class Algorithm:
     """The shipped neat-python INI (``neat`` family)."""
     n_inputs: int | None = None
     """Inputs of the evolved networks (``neat`` family)."""
-    controller: str | None = None
-    """The ``neatnc_mj.algos.classical.controllers`` class that drives the robot (``classical``
-    family)."""
+    controller: str | Callable[[], Any] | None = None
+    """What drives the robot (a controller that needs no training): the name of a
+    ``neatnc_mj.algos.classical.controllers`` class, or a factory of fresh controllers."""
+
+    custom_driver: Any = field(default=None, compare=False, repr=False)
+    """A driver of a family of its own (an algorithm registered from outside the package)."""
+
+    @property
+    def driver(self) -> Any:
+        """What this algorithm's family does (``neatnc_mj.algos.driver.Driver``)."""
+        if self.custom_driver is not None:
+            return self.custom_driver
+        if self.family not in _DRIVERS:
+            module, _, cls = DRIVERS[self.family].partition(":")
+            _DRIVERS[self.family] = getattr(importlib.import_module(module), cls)()
+        return _DRIVERS[self.family]
 
     @property
     def trains(self) -> bool:
-        return self.family != "classical"
+        return self.driver.trains
 
     def make_controller(self) -> Any:
-        """A fresh controller for one episode (``classical`` family)."""
+        """A fresh controller for one episode (an algorithm that needs no training)."""
         if self.controller is None:
             raise AlgorithmError(f"{self.name} is trained, not written: load its run instead")
+        if callable(self.controller):
+            return self.controller()
         from neatnc_mj.algos.classical import controllers as classical
 
         factory: Callable[[], Any] = getattr(classical, self.controller).fresh
@@ -83,24 +107,73 @@ REGISTRY: dict[str, Algorithm] = {
 }  # fmt: skip
 
 
-def names(family: str | None = None) -> tuple[str, ...]:
-    """The registered names, in report order, of one family or all."""
-    return tuple(n for n, a in REGISTRY.items() if family is None or a.family == family)
+def families(trains: bool | None = None) -> tuple[str, ...]:
+    """The families of the registered algorithms, in report order: all, or those whose runs are
+    trained (``trains=True``) or not."""
+    out: list[str] = []
+    for a in REGISTRY.values():
+        if a.family not in out and (trains is None or a.trains == trains):
+            out.append(a.family)
+    return tuple(out)
 
 
-def get(name: str, families: tuple[str, ...] = FAMILIES, what: str = "algorithm") -> Algorithm:
+BUILT_IN = frozenset(REGISTRY)
+"""The package's own algorithms; the others were registered at run time (``register``)."""
+
+PAPER = ("neat-nc", "neat", "ppo")
+"""The paper's algorithms: what a sweep runs unless asked otherwise."""
+
+
+def names(family: str | None = None, trains: bool | None = None) -> tuple[str, ...]:
+    """The registered names, in report order: of one family or all, and of those that are
+    trained (``trains=True``) or not."""
+    return tuple(
+        n
+        for n, a in REGISTRY.items()
+        if (family is None or a.family == family) and (trains is None or a.trains == trains)
+    )
+
+
+def get(name: str, families: tuple[str, ...] | None = None, what: str = "algorithm") -> Algorithm:
     """The entry of ``name``; a one-line ``AlgorithmError`` naming the choices if it is unknown
-    or not of ``families``."""
+    or not of ``families`` (any family when None)."""
     algo = REGISTRY.get(name)
-    if algo is not None and algo.family in families:
+    if algo is not None and (families is None or algo.family in families):
         return algo
-    choices = ", ".join(n for n, a in REGISTRY.items() if a.family in families)
+    choices = ", ".join(n for n, a in REGISTRY.items() if families is None or a.family in families)
     if algo is None:
         raise AlgorithmError(f"unknown {what} {name!r}: choose one of {choices}")
-    how = {"neat": "neatnc evolve", "ppo": "neatnc train-ppo", "classical": "no training"}
     raise AlgorithmError(
-        f"{name!r} does not work here ({how[algo.family]} is its way): choose one of {choices}"
+        f"{name!r} does not work here ({algo.driver.how} is its way): choose one of {choices}"
     )
+
+
+def register(algo: Algorithm) -> Algorithm:
+    """Add ``algo`` to the registry (an algorithm of a family of its own brings its driver as
+    ``custom_driver``); every command and study then knows it."""
+    if algo.name in REGISTRY:
+        raise AlgorithmError(f"an algorithm named {algo.name!r} is registered already")
+    if algo.custom_driver is None and algo.family not in DRIVERS:
+        raise AlgorithmError(f"{algo.name!r}: family {algo.family!r} has no driver; pass one")
+    REGISTRY[algo.name] = algo
+    return algo
+
+
+def added() -> tuple[Algorithm, ...]:
+    """The algorithms registered at run time, for worker processes to ``adopt``."""
+    return tuple(a for n, a in REGISTRY.items() if n not in BUILT_IN)
+
+
+def adopt(entries: tuple[Algorithm, ...]) -> None:
+    """Register ``entries`` (a parent's ``added()``) where they are not known yet: a spawned
+    worker starts with the built-in registry only."""
+    for a in entries:
+        REGISTRY.setdefault(a.name, a)
+
+
+def unregister(name: str) -> None:
+    """Take ``name`` out of the registry again (a test's own algorithm)."""
+    REGISTRY.pop(name, None)
 
 
 def label(name: str) -> str:

@@ -6,9 +6,9 @@ import argparse
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
+    from neatnc_mj.algos import controller_info, load_run
     from neatnc_mj.cli.args import UserError, check_out_file
     from neatnc_mj.core.io import write_json
-    from neatnc_mj.runs.folder import controller_info, load_run
     from neatnc_mj.studies.evaluate import evaluate_run, refuse_training, training_mazes
     from neatnc_mj.world.mazegen import maze_set
 
@@ -89,7 +89,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("run", nargs="?", help="finished run folder (evolution, PPO or classical)")
     s.add_argument(
         "--algo",
-        choices=names("classical"),
+        choices=names(trains=False),
         help="instead of a run: a classical controller, which needs no training",
     )
     s.add_argument(

@@ -145,7 +145,7 @@ def cmd_report(args: argparse.Namespace) -> None:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from neatnc_mj.algos.registry import names
+    from neatnc_mj.algos.registry import PAPER, names
 
     s = sub.add_parser(
         "experiment",
@@ -161,7 +161,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     s.add_argument(
         "--algos",
-        default="neat-nc,neat,ppo",
+        default=",".join(PAPER),
         help=f"comma-separated, of {', '.join(names())} (the classical controllers "
         "wall-follower and bug2 are not trained: one episode per seed)",
     )

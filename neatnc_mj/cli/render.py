@@ -16,8 +16,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from neatnc_mj.algos import load_run
 from neatnc_mj.cli.args import UserError, add_trust_arg
-from neatnc_mj.runs.folder import load_run
 from neatnc_mj.studies.traces import (  # noqa: F401 (the library's, named here as before)
     FITNESS_TOL,
     POLICY_RTOL,

@@ -88,7 +88,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--levels", type=_levels, required=True, help="comma-separated levels, e.g. 0,0.1,0.2"
     )
     s.add_argument(
-        "--algo", action="append", choices=names("classical"), help="a classical controller too"
+        "--algo", action="append", choices=names(trains=False), help="a classical controller too"
     )
     s.add_argument("--mazes", help="with --algo: the mazes it drives in, e.g. smaze,dynamic")
     s.add_argument("--episodes", type=int, default=10, help="episodes per point (default 10)")

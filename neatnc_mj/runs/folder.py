@@ -1,19 +1,21 @@
-"""A finished run folder, read: its spec (older formats mapped here), its maze and its winner.
+"""A finished run folder, read: its spec (older formats mapped here), its maze, and the checks
+every family's reader shares.
 
 Every command that reads a run someone made (``evaluate``, ``render``, ``view``, the study
-scripts) loads it here, whatever made it: evolution (``winner.json``, never the pickles), PPO
-(``model.zip``, loaded by ``ppo.load_model`` with its pickled entries refused) or a classical
-controller (``result.json``; ``neatnc_mj.algos.classical.baseline``). Errors are one line.
+scripts) loads it through ``neatnc_mj.algos.load_run``, which reads the spec here and hands the
+folder to the driver of the algorithm that made it: evolution (``winner.json``, never the
+pickles), PPO (``model.zip``, its pickled entries refused) or a classical controller
+(``result.json``). Errors are one line.
 """
 
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from neatnc_mj.algos import registry as algorithms
 from neatnc_mj.core.errors import NeatncError
 from neatnc_mj.runs.runjson import read_run_json
 
@@ -36,50 +38,18 @@ class RunInfo:
     winner: dict[str, Any]
 
 
-def read_spec(p: Path) -> tuple[str, dict[str, Any]]:
+def read_spec(p: Path) -> tuple[str | None, dict[str, Any]]:
     """The algorithm and the spec of the run in ``p`` (``run.json``, older formats mapped)."""
-    algo, spec, _ = read_run_json(p)
-    if algo is None or algo not in algorithms.REGISTRY:
-        raise RunFolderError(
-            f"{p}: runs of algorithm {algo!r} cannot be read (known: "
-            f"{', '.join(algorithms.names())}); a backend that yields a Trace can use "
-            "neatnc_mj.viz.render"
-        )
-    return algo, {**spec, "algo": algo}
-
-
-def load_run(run: str | Path) -> RunInfo:
-    """Read a finished run (run.json, maze.json and the winner of its algorithm), or raise a
-    one-line ``RunFolderError``. Nothing of a run folder is unpickled here."""
-    p = Path(run)
     if not p.is_dir():
         raise RunFolderError(f"run folder {p} does not exist")
     if not (p / "run.json").is_file():
         raise RunFolderError(f"{p} is not a run folder (no run.json)")
-    algo, spec = read_spec(p)
-    family = algorithms.REGISTRY[algo].family
-    if family == "ppo":
-        return _load_ppo_run(p, spec)
-    if family == "classical":
-        return _load_classical_run(p, spec)
-    return _load_neat_run(p, spec)
+    algo, spec, _ = read_run_json(p)
+    return algo, {**spec, "algo": algo}
 
 
-def controller_info(algo: str, cells: str | None = None) -> RunInfo:
-    """A classical controller asked for by name, as a run without a folder."""
-    from neatnc_mj.physics.sensing.border import DEFAULT_CELLS, check_sensing
-    from neatnc_mj.world.robot import RADAR_RANGE
-
-    a = algorithms.get(algo, ("classical",), "classical controller")
-    try:
-        cells = check_sensing(cells or DEFAULT_CELLS, RADAR_RANGE)
-    except ValueError as e:
-        raise RunFolderError(str(e)) from None
-    spec = {"algo": a.name, "cells": cells, "radar_range": RADAR_RANGE}
-    return RunInfo(None, spec, None, {})
-
-
-def _maze(p: Path) -> Maze:
+def maze_of(p: Path) -> Maze:
+    """The maze a run was made in (``maze.json``)."""
     from neatnc_mj.world.maze import maze_from_dict
 
     try:
@@ -89,56 +59,27 @@ def _maze(p: Path) -> Maze:
     return maze_from_dict(data, str(p / "maze.json"))
 
 
-def _missing(p: Path, names: tuple[str, ...], what: str) -> None:
+def require(p: Path, names: tuple[str, ...], what: str) -> None:
+    """A one-line error naming the files of ``names`` that ``p`` lacks."""
     missing = [n for n in names if not (p / n).is_file()]
     if missing:
         raise RunFolderError(f"{p} is not a finished {what} (missing {', '.join(missing)})")
 
 
-def _load_neat_run(p: Path, spec: dict[str, Any]) -> RunInfo:
-    from neatnc_mj.algos.neat.config import EvolveError
-    from neatnc_mj.algos.neat.replay import load_winner
-
-    _missing(p, ("maze.json", "config.ini", "winner.json", "stats.json"), "run")
-    try:
-        winner = load_winner(p)
-    except EvolveError as e:
-        raise RunFolderError(str(e)) from None
-    maze = _maze(p)
-    if "mazes" in winner:  # a multi-maze run: its first maze is the one a single view shows
-        maze = winner["mazes"][0]
-    return RunInfo(p, spec, maze, winner)
-
-
-def _fitness_of(p: Path, name: str, record: Any, key: str) -> float:
+def fitness_of(p: Path, name: str, record: Any, key: str) -> float:
+    """The fitness ``record`` (read from ``p/name``) stores under ``key``."""
     fit = record.get(key) if isinstance(record, dict) else None
     if isinstance(fit, bool) or not isinstance(fit, (int, float)):
         raise RunFolderError(f"{p}/{name} does not say the episode's fitness")
     return float(fit)
 
 
-def _load_ppo_run(p: Path, spec: dict[str, Any]) -> RunInfo:
-    _missing(p, ("maze.json", "model.zip", "final_episode.json"), "PPO run")
-    maze = _maze(p)
+def read_json_or_none(path: Path) -> Any | None:
+    """The JSON in ``path``; None if it is missing, a warning and None if it is unreadable."""
     try:
-        final = json.loads((p / "final_episode.json").read_text())
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        return None
     except (OSError, ValueError) as e:
-        raise RunFolderError(f"{p}: cannot read the run's files: {e}") from None
-    return RunInfo(
-        p, spec, maze, {"fitness": _fitness_of(p, "final_episode.json", final, "fitness")}
-    )
-
-
-def _load_classical_run(p: Path, spec: dict[str, Any]) -> RunInfo:
-    _missing(p, ("maze.json", "result.json"), "classical run")
-    maze = _maze(p)
-    try:
-        result = json.loads((p / "result.json").read_text())
-    except (OSError, ValueError) as e:
-        raise RunFolderError(f"{p}/result.json cannot be read: {e}") from None
-    seed = spec.get("seed")
-    if isinstance(seed, bool) or not isinstance(seed, int):
-        raise RunFolderError(f"{p}/run.json does not say the run's seed")
-    return RunInfo(
-        p, spec, maze, {"fitness": _fitness_of(p, "result.json", result, "best_fitness")}
-    )
+        warnings.warn(f"{path}: skipped, not readable JSON ({e})", stacklevel=3)
+        return None

@@ -9,7 +9,6 @@ episodes (paper units: cm).
 
 from __future__ import annotations
 
-import copy
 import json
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -26,7 +25,7 @@ def training_mazes(run: Path | None, spec: dict[str, Any]) -> list[Maze]:
     a classical controller, which is not trained)."""
     from neatnc_mj.algos import registry as algorithms
 
-    if run is None or algorithms.get(spec["algo"]).family == "classical":
+    if run is None or not algorithms.get(spec["algo"]).trains:
         return []
     if spec.get("train_mazes"):
         out = []
@@ -86,56 +85,29 @@ def evaluate_run(
     """The evaluation record of a loaded run (``runfolder.RunInfo``) in ``mazes``; with
     ``perturb``, episode ``seed + p`` draws its perturbations as ``MazeEnv.reset(seed=seed + p)``
     does (the same for every algorithm), whatever the run trained under."""
-    from neatnc_mj.physics.perturb import parse_perturb, reset_seed
+    from neatnc_mj.physics.perturb import parse_perturb
 
     pert = parse_perturb(perturb)
     perturb = pert.spec if pert is not None else None
-    from neatnc_mj.algos.neat.evaluator import evaluate_nets
-    from neatnc_mj.task.episode import Trace
 
     if phases < 1:
         raise MazeError(f"--phases must be at least 1, got {phases}")
     from neatnc_mj.algos import registry as algorithms
 
     spec, algo = info.spec, info.spec["algo"]
-    family = algorithms.get(algo).family
+    player = algorithms.get(algo).driver.player(info)
     sensing = {"cells": spec["cells"], "radar_range": float(spec["radar_range"])}
     if spec.get("fitness", "paper") != "paper":
         sensing["fitness"] = spec["fitness"]
     if perturb is not None:
         sensing["perturb"] = perturb
     options = {**sensing, "motion": spec.get("motion", "physics")}
-    model = None
-    if family == "ppo":
-        from neatnc_mj.algos.ppo.train import load_model
-
-        model = load_model(info.path)
     per_maze, paths = [], {}
     for maze in mazes:
         eps = []
         for p in range(phases):
             s = seed + p
-            if model is not None:
-                from neatnc_mj.algos.ppo.train import run_policy
-
-                trace = Trace() if keep_paths else None
-                ep = run_policy(model, maze, spec["observation"], s, trace, sensing=sensing)
-                poses = trace.poses if trace is not None else []
-            elif family == "classical":
-                from neatnc_mj.algos.classical.baseline import drive
-
-                res = drive(algo, maze, s, record=keep_paths, **options)
-                ep = res.summary(0)
-                poses = res.traces[0].poses if keep_paths else []
-            else:
-                net = copy.deepcopy(info.winner["net"])
-                rec = (0,) if keep_paths else ()
-                opts = options
-                if perturb is not None:
-                    opts = {**options, "perturb_seed": reset_seed(len(maze.movers), s)}
-                res = evaluate_nets(maze, algo, [net], episode_phases(maze, s), rec, opts)
-                ep = res.summary(0)
-                poses = res.traces[0].poses if keep_paths else []
+            ep, poses = player.play(maze, s, options, keep_paths)
             row = {k: ep[k] for k in ("fitness", "success", "path_length", "collided", "steps")}
             eps.append({"seed": s, **row})
             if keep_paths:

@@ -80,19 +80,7 @@ class Budget:
     def of(self, algo: str) -> dict[str, Any]:
         """The part of the budget that ``algo`` uses (its sensing model included)."""
         a = algorithms.get(algo)
-        extra = {"perturb": self.perturb} if self.perturb else {}  # older folders match
-        if a.family == "ppo":
-            return {"steps": self.steps, "envs": self.envs, "radar_range": self.radar_range} | extra
-        out: dict[str, Any] = dict(extra)
-        if a.family == "neat":
-            out |= {"generations": self.generations, "pop": self.pop}
-        if a.observation == "radar":
-            out["radar_range"] = self.radar_range
-        else:
-            out["cells"] = self.cells
-        if self.motion != "physics":  # recorded only where it differs, so older folders match
-            out["motion"] = self.motion
-        return out
+        return a.driver.budget(a, self)
 
 
 @dataclass(frozen=True)
@@ -172,48 +160,13 @@ def run_job(job: Job, root: str) -> dict[str, Any]:
     """Run (or resume) one job in ``root/runs/KEY`` and return its row. Runs in a worker."""
     folder = Path(root) / "runs" / job.key
     tb = str(Path(job.tensorboard) / job.key) if job.tensorboard else None
-    family = algorithms.get(job.algo).family
-    if family == "classical":  # no training: one episode, its folder written afresh
-        from neatnc_mj.algos.classical.baseline import run_classical
-
-        shutil.rmtree(folder, ignore_errors=True)
-        b = job.budget
-        result = run_classical(
-            job.algo, job.maze, job.seed, folder, cells=b.cells, motion=b.motion, perturb=b.perturb
-        )
-    elif family == "ppo":
-        from neatnc_mj.algos.ppo.train import PPOSpec, train_ppo
-
-        if (folder / "run.json").is_file():
-            _check_stored(folder, job)
-            trust = job.trust_checkpoint
-            result = train_ppo(None, folder, resume=True, tensorboard=tb, trust_checkpoint=trust)
-        else:
-            shutil.rmtree(folder, ignore_errors=True)  # a start killed before run.json
-            b = job.budget
-            spec = PPOSpec(
-                job.maze, b.steps, job.seed, envs=b.envs, radar_range=b.radar_range,
-                perturb=b.perturb,
-            )  # fmt: skip
-            result = train_ppo(spec, folder, tensorboard=tb)
+    driver = algorithms.get(job.algo).driver
+    if driver.resumable(folder):
+        _check_stored(folder, job)
+        result = driver.resume(folder, tb, job.trust_checkpoint)
     else:
-        from neatnc_mj.algos.neat.evolve import evolve
-        from neatnc_mj.algos.neat.spec import RunSpec
-
-        if (folder / "checkpoint.pkl").is_file():
-            _check_stored(folder, job)
-            trust = job.trust_checkpoint
-            result = evolve(
-                None, folder, workers=1, resume=True, tensorboard=tb, trust_checkpoint=trust
-            )
-        else:
-            shutil.rmtree(folder, ignore_errors=True)  # a start killed before its checkpoint
-            b = job.budget
-            spec = RunSpec(
-                job.maze, job.algo, b.generations, b.pop, job.seed, b.cells, b.radar_range,
-                b.motion, perturb=b.perturb,
-            )  # fmt: skip
-            result = evolve(spec, folder, workers=1, tensorboard=tb)
+        shutil.rmtree(folder, ignore_errors=True)  # a start killed before it could be resumed
+        result = driver.start(job.algo, job.maze, job.seed, job.budget, folder, tb)
     return make_row(job, result)
 
 
@@ -509,7 +462,12 @@ def _pool_run(
 ) -> tuple[list[Job], list[Job]]:
     """Run ``batch`` on one pool of ``width`` workers, ``width`` jobs at a time, until it is done
     or the pool breaks; the jobs in flight when it broke, and those never started."""
-    pool = ProcessPoolExecutor(width, mp_context=mp.get_context("spawn"))
+    pool = ProcessPoolExecutor(
+        width,
+        mp_context=mp.get_context("spawn"),
+        initializer=algorithms.adopt,
+        initargs=(algorithms.added(),),  # algorithms registered at run time reach the workers
+    )
     left = list(reversed(batch))
     in_flight: dict[Any, Job] = {}
     broken: list[Job] = []

@@ -7,7 +7,6 @@ It only reads the folder that ``neatnc experiment`` fills (``experiment.json``,
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import warnings
@@ -26,8 +25,6 @@ from neatnc_mj.viz.plots import convergence_plot
 
 MAZE_NUMBER = {"smaze": 1, "dynamic": 2, "zigzag": 3}
 """The paper's maze numbers (maze 1 = S-maze, 2 = dynamic, 3 = zigzag)."""
-
-ALGO_LABELS = {n: a.label for n, a in algorithms.REGISTRY.items()}
 
 
 class PaperRow(NamedTuple):
@@ -78,7 +75,7 @@ def _num(x: float | None, digits: int = 2) -> str:
 
 
 def _label(algo: str) -> str:
-    return ALGO_LABELS.get(algo, algo)
+    return algorithms.label(algo)
 
 
 def _maze_label(maze: str) -> str:
@@ -87,13 +84,9 @@ def _maze_label(maze: str) -> str:
 
 def _read_json(path: Path) -> Any | None:
     """The JSON in ``path``; None if it is missing, a warning and None if it is unreadable."""
-    try:
-        return json.loads(path.read_text())
-    except FileNotFoundError:
-        return None
-    except (OSError, ValueError) as e:
-        warnings.warn(f"{path}: skipped, not readable JSON ({e})", stacklevel=3)
-        return None
+    from neatnc_mj.runs.folder import read_json_or_none
+
+    return read_json_or_none(path)
 
 
 def load_rows(root: str | Path) -> list[dict[str, Any]]:
@@ -159,6 +152,15 @@ def row_problem(root: Path, path: Path, row: Any) -> str | None:
         if Path(run).is_absolute() or not there.is_relative_to(here) or there == here:
             return f"its run {run!r} is not a folder inside {root}"
     return None
+
+
+def _driver(algo: str) -> Any:
+    """The driver of ``algo``; a row of an algorithm this package does not know has none."""
+    from neatnc_mj.algos.driver import Driver
+    from neatnc_mj.algos.registry import REGISTRY
+
+    a = REGISTRY.get(algo)
+    return a.driver if a is not None else Driver()
 
 
 def _is_number(v: object) -> bool:
@@ -368,15 +370,18 @@ def _convergence(
         ppo = []
         for r in by_maze[m]:
             d = _run_dir(root, r)
-            if r["algo"] == "ppo":
-                ck = _read_json(d / "checkpoint.json")
-                if isinstance(ck, dict) and ck.get("episodes"):
-                    ppo.append(ck)
-            elif isinstance(s := _read_json(d / "stats.json"), list) and s:
-                if all(isinstance(g, dict) and _is_number(g.get("best_fitness")) for g in s):
-                    neat.setdefault(r["algo"], []).append(s)
+            record = _driver(r["algo"]).convergence(d) if d.is_dir() else None
+            if record is None:
+                continue
+            kind, data = record
+            if kind == "episodes":
+                if isinstance(data, dict) and data.get("episodes"):
+                    ppo.append(data)
+            elif isinstance(data, list) and data:
+                if all(isinstance(g, dict) and _is_number(g.get("best_fitness")) for g in data):
+                    neat.setdefault(r["algo"], []).append(data)
                 else:
-                    why = f"{d / 'stats.json'}: skipped, not a list of generations"
+                    why = f"{d}: its generations' record skipped, not a list of generations"
                     warnings.warn(why, stacklevel=2)
         if not neat and not ppo:
             continue
@@ -389,7 +394,8 @@ def _convergence(
         ]
         neat = {a: neat[a] for a in st.sort_algos(neat)}
         png = f"convergence-{m}.png"
-        convergence_plot(neat, ppo, fig_dir / png, f"maze {_maze_label(m)}", ALGO_LABELS)
+        labels = {a: _label(a) for a in neat}
+        convergence_plot(neat, ppo, fig_dir / png, f"maze {_maze_label(m)}", labels)
         lines += [f"### Maze {_maze_label(m)}", ""]
         if partial:
             lines += [

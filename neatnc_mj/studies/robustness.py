@@ -55,7 +55,7 @@ class Target:
 def targets(runs: Sequence[str], algos: Sequence[str], mazes: Sequence[str]) -> list[Target]:
     """The controllers of a curve request: every run folder in its own maze, and every classical
     controller of ``algos`` in every maze of ``mazes`` (a one-line error for a bad one)."""
-    from neatnc_mj.runs.folder import controller_info, load_run
+    from neatnc_mj.algos import controller_info, load_run
 
     out = []
     for r in runs:
@@ -77,7 +77,7 @@ def targets(runs: Sequence[str], algos: Sequence[str], mazes: Sequence[str]) -> 
 
 def _point(args: tuple[Target, str, float, int, int]) -> dict[str, Any]:
     """One controller at one level: its ``episodes`` episodes' summary."""
-    from neatnc_mj.runs.folder import controller_info, load_run
+    from neatnc_mj.algos import controller_info, load_run
     from neatnc_mj.studies.evaluate import evaluate_run
     from neatnc_mj.world.mazegen import resolve_maze
 

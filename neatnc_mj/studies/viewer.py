@@ -128,8 +128,8 @@ def view(
         raise ViewerError(f"--speed must be > 0, got {speed}")
     if not has_display():
         raise _no_display(run)
+    from neatnc_mj.algos import load_run
     from neatnc_mj.physics.simulator import settled_state
-    from neatnc_mj.runs.folder import load_run
     from neatnc_mj.studies.traces import winner_trace
     from neatnc_mj.world.mjcf import GROUP_MARKER, MOVER_HEIGHT, build_model
 
@@ -194,19 +194,10 @@ def _replay(viewer, m, d, trace, keys: _Keys, speed: float, loop: bool, end) -> 
 
 def _policy(info: Any) -> Any:
     """obs -> (angular, linear) for the run's winner (a NEAT network, a PPO policy or a
-    classical controller)."""
+    classical controller: whatever its algorithm's driver makes)."""
     from neatnc_mj.algos import registry as algorithms
 
-    algo = algorithms.get(info.spec["algo"])
-    if algo.family == "classical":
-        ctrl = algo.make_controller()
-        return lambda obs: np.asarray(ctrl.activate(obs.tolist()), dtype=np.float64)
-    if algo.family == "ppo":
-        from neatnc_mj.algos.ppo.train import EpisodePolicy, load_model
-
-        return EpisodePolicy(load_model(info.path))  # a recurrent policy's memory included
-    net = info.winner["net"]
-    return lambda obs: np.asarray(net.activate(obs.tolist()), dtype=np.float64)
+    return algorithms.get(info.spec["algo"]).driver.policy(info)
 
 
 def live_sim(info: Any) -> Any:

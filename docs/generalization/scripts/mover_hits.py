@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from neatnc_mj.algos import load_run
 from neatnc_mj.algos.neat.evaluator import evaluate_nets
-from neatnc_mj.runs.folder import load_run
 from neatnc_mj.studies.evaluate import episode_phases
 from neatnc_mj.world.mazegen import maze_set
 from neatnc_mj.world.robot import RADIUS, V_MAX

@@ -48,7 +48,7 @@ def drive(
     kept with ``record``)."""
     from neatnc_mj.physics.perturb import reset_seed
 
-    a = algorithms.get(algo, ("classical",), "classical controller")
+    a = algorithms.get(algo, algorithms.families(trains=False), "classical controller")
     return evaluate(
         maze,
         [a.make_controller()],
@@ -79,7 +79,7 @@ def run_classical(
     from neatnc_mj.physics.perturb import parse_perturb
     from neatnc_mj.runs.provenance import versions
 
-    algorithms.get(algo, ("classical",), "classical controller")
+    algorithms.get(algo, algorithms.families(trains=False), "classical controller")
     try:
         cells = check_sensing(cells, RADAR_RANGE)
     except ValueError as e:
