@@ -17,7 +17,8 @@ import time
 
 import numpy as np
 
-from neatnc_mj.algos.ppo.train import PPOSpec, train_ppo
+from neatnc_mj.algos.ppo.spec import PPOSpec
+from neatnc_mj.algos.ppo.train import train_ppo
 from neatnc_mj.envs import MazeEnv
 from neatnc_mj.envs.vec_env import MazeVecEnv
 
@@ -69,7 +70,7 @@ def main() -> None:
     a = p.parse_args()
     counts = [int(x) for x in a.envs.split(",")]
     if a.threads:
-        from neatnc_mj.algos.ppo import train as ppo
+        from neatnc_mj.algos.ppo import spec as ppo
 
         for th in [int(x) for x in a.threads.split(",")]:
             ppo.TRAIN_THREADS = th

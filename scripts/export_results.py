@@ -66,7 +66,7 @@ def export(src: Path, dst: Path, models: str = "all") -> tuple[int, int]:
             if f.is_symlink() or not f.is_file() or f.name in DROP:
                 continue
             if f.name == "model.zip":
-                from neatnc_mj.algos.ppo.train import strip_pickles
+                from neatnc_mj.algos.ppo.policy import strip_pickles
 
                 try:
                     data = strip_pickles(f.read_bytes())

@@ -72,7 +72,9 @@ def test_clopper_pearson() -> None:
 
 def test_evaluate_a_ppo_policy(tmp_path: Path) -> None:
     pytest.importorskip("stable_baselines3")
-    from neatnc_mj.algos.ppo.train import PPOSpec, load_model, run_policy, train_ppo
+    from neatnc_mj.algos.ppo.policy import load_model, run_policy
+    from neatnc_mj.algos.ppo.spec import PPOSpec
+    from neatnc_mj.algos.ppo.train import train_ppo
 
     train_ppo(PPOSpec("smaze", steps=256, n_steps=256, seed=2), tmp_path / "ppo")
     out = tmp_path / "e.json"

@@ -65,7 +65,7 @@ def test_the_exported_model_loads_and_acts_as_the_original(tmp_path: Path) -> No
     import pytest
 
     pytest.importorskip("stable_baselines3")
-    from neatnc_mj.algos.ppo.train import load_model, predict_actions, strip_pickles
+    from neatnc_mj.algos.ppo.policy import load_model, predict_actions, strip_pickles
 
     run = tmp_path / "run"
     run.mkdir()

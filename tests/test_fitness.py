@@ -198,3 +198,32 @@ def test_the_envs_terms_are_evolutions_kernel_and_equal_the_numpy_terms() -> Non
     np.testing.assert_array_equal(done, terminated | truncated)
     assert ended == done.sum() > 0
     np.testing.assert_array_equal(obs, src.astype(np.float32))
+
+
+def test_a_step_hook_adds_a_term_and_is_gone_when_taken_out() -> None:
+    """``episode.STEP_HOOKS``: a study's extra term, charged for every step an agent ran."""
+    from neatnc_mj.algos.classical.controllers import WallFollower
+    from neatnc_mj.task import episode as ep_mod
+    from neatnc_mj.world.maze import reset_phases
+    from neatnc_mj.world.mazegen import resolve_maze
+
+    maze = resolve_maze("dynamic")
+
+    def run() -> ep_mod.EpisodeResult:
+        return ep_mod.evaluate(
+            maze, [WallFollower(), WallFollower()], "cells", reset_phases(maze, 3)
+        )
+
+    base = run()
+
+    def toll(e: ep_mod.Episode, ran: np.ndarray) -> None:
+        e.total.sums["collision"][ran] -= 1.0
+
+    ep_mod.STEP_HOOKS.append(toll)
+    try:
+        charged = run()
+    finally:
+        ep_mod.STEP_HOOKS.remove(toll)
+    np.testing.assert_array_equal(charged.steps, base.steps)  # the robots drove the same
+    np.testing.assert_allclose(charged.fitness, base.fitness - base.steps, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(run().fitness, base.fitness)

@@ -518,7 +518,8 @@ def test_episodes_per_generation_refuses_what_it_cannot_do(
 @pytest.mark.slow  # over 10 s; CI runs the slow tests too (.ci/run)
 def test_ppo_trains_under_perturbation_and_records_it(tmp_path: Path) -> None:
     pytest.importorskip("stable_baselines3")
-    from neatnc_mj.algos.ppo.train import PPOSpec, make_env, train_ppo
+    from neatnc_mj.algos.ppo.spec import PPOSpec, make_env
+    from neatnc_mj.algos.ppo.train import train_ppo
 
     spec = PPOSpec("dynamic", steps=256, seed=0, n_steps=128, batch_size=64, envs=2,
                    perturb="delay=1,friction=0.5:1.5")  # fmt: skip

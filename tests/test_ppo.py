@@ -8,14 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neatnc_mj.algos.ppo.train import (
-    PAPER,
-    PPOError,
-    PPOSpec,
-    load_model,
-    predict_actions,
-    train_ppo,
-)
+from neatnc_mj.algos.ppo.policy import load_model, predict_actions
+from neatnc_mj.algos.ppo.spec import PAPER, PPOError, PPOSpec
+from neatnc_mj.algos.ppo.train import train_ppo
 from neatnc_mj.cli.main import main
 from neatnc_mj.core.io import read_signed_pickle
 
@@ -186,7 +181,8 @@ def test_a_recurrent_run_trains_loads_and_keeps_its_memory(
     stop equals the run never stopped."""
     from sb3_contrib import RecurrentPPO
 
-    from neatnc_mj.algos.ppo.train import EpisodePolicy, make_env, run_policy
+    from neatnc_mj.algos.ppo.policy import EpisodePolicy, run_policy
+    from neatnc_mj.algos.ppo.spec import make_env
     from neatnc_mj.world.maze import paper_maze
 
     args = ["--maze", "dynamic", "--steps", "256", "--seed", "2", "--n-steps", "128"]

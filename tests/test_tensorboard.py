@@ -11,7 +11,8 @@ from tensorboard.backend.event_processing.event_accumulator import EventAccumula
 
 from neatnc_mj.algos.neat.evolve import Progress, evolve  # noqa: E402
 from neatnc_mj.algos.neat.spec import RunSpec
-from neatnc_mj.algos.ppo.train import PPOSpec, train_ppo  # noqa: E402
+from neatnc_mj.algos.ppo.spec import PPOSpec  # noqa: E402
+from neatnc_mj.algos.ppo.train import train_ppo
 from neatnc_mj.studies.experiment import Budget, plan, run_experiment  # noqa: E402
 
 

@@ -136,7 +136,7 @@ def ppo_run(tmp_path) -> Path:
 
 
 def test_a_ppo_model_is_loaded_without_unpickling_its_entries(ppo_run, tmp_path):
-    from neatnc_mj.algos.ppo.train import load_model
+    from neatnc_mj.algos.ppo.policy import load_model
 
     def poison(files: dict) -> None:  # every pickled entry would run code
         data = json.loads(files["data"])
@@ -180,7 +180,8 @@ def test_a_ppo_model_with_an_unknown_pickled_entry_is_refused(ppo_run, tmp_path,
 
 
 def test_a_ppo_model_with_hostile_weights_is_refused(ppo_run, tmp_path):
-    from neatnc_mj.algos.ppo.train import PPOError, load_model
+    from neatnc_mj.algos.ppo.policy import load_model
+    from neatnc_mj.algos.ppo.spec import PPOError
 
     def weights(files: dict) -> None:
         buf = io.BytesIO()

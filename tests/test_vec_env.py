@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 from gymnasium.wrappers import TimeLimit
 
-from neatnc_mj.algos.ppo.train import PPOError, PPOSpec, load_model, train_ppo
+from neatnc_mj.algos.ppo.policy import load_model
+from neatnc_mj.algos.ppo.spec import PPOError, PPOSpec
+from neatnc_mj.algos.ppo.train import train_ppo
 from neatnc_mj.envs import MazeEnv
 from neatnc_mj.envs.vec_env import MazeVecEnv
 

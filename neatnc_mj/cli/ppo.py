@@ -18,7 +18,8 @@ from neatnc_mj.cli.args import (
 def cmd_train_ppo(args: argparse.Namespace) -> None:
     from tqdm import tqdm
 
-    from neatnc_mj.algos.ppo.train import TRAIN_THREADS, PPOSpec, train_ppo
+    from neatnc_mj.algos.ppo.spec import TRAIN_THREADS, PPOSpec
+    from neatnc_mj.algos.ppo.train import train_ppo
 
     if args.resume:
         out, spec = Path(args.resume), None

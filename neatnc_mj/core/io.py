@@ -88,19 +88,6 @@ def write_pickle(path: str | Path, obj: Any) -> None:
     write_atomic(path, pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL))
 
 
-def new_run_folder(out: Path) -> str | None:
-    """Create ``out`` for a new run; the reason it cannot be used if it already holds files."""
-    if out.exists() and not out.is_dir():
-        return f"{out} is a file, not a run folder: choose another --out"
-    if out.exists() and any(out.iterdir()):
-        return (
-            f"{out} already holds files (another run?): resume it with --resume {out}, "
-            "or choose an empty --out"
-        )
-    out.mkdir(parents=True, exist_ok=True)
-    return None
-
-
 class FolderBusy(NeatncError):
     """Another process holds a run folder's lock."""
 

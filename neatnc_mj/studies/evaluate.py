@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from neatnc_mj.runs.folder import RunFolder
 from neatnc_mj.world.maze import Maze, MazeError, maze_from_dict, reset_phases
 from neatnc_mj.world.mazegen import maze_set, same_maze
 
@@ -29,12 +30,15 @@ def training_mazes(run: Path | None, spec: dict[str, Any]) -> list[Maze]:
         return []
     if spec.get("train_mazes"):
         out = []
-        for name in ("mazes.json", "curriculum.json"):  # a curriculum's mazes were trained in too
+        for name in (
+            RunFolder.MAZES,
+            RunFolder.CURRICULUM,
+        ):  # a curriculum's mazes were trained in too
             if (run / name).is_file():
                 data = json.loads((run / name).read_text())
                 out += [maze_from_dict(d, str(run / name)) for d in data]
         return out or maze_set(spec["train_mazes"])
-    return [maze_from_dict(json.loads((run / "maze.json").read_text()), str(run / "maze.json"))]
+    return [maze_from_dict(json.loads(RunFolder(run).maze.read_text()), str(RunFolder(run).maze))]
 
 
 def refuse_training(mazes: Sequence[Maze], trained: Sequence[Maze]) -> None:

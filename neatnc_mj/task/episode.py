@@ -134,6 +134,13 @@ def run_episode(
     return ep.run(on_step)
 
 
+STEP_HOOKS: list[Callable[[Episode, np.ndarray], None]] = []
+"""Extra fitness terms (a study's lever, not the paper's fitness): each hook is called after
+every control step with the episode and the agents that ran it, and may add to the episode's
+terms (``episode.total.sums[name][agents] += ...``). Append to it before the episodes run (an
+evolution's forked workers inherit it); empty by default."""
+
+
 class Episode:
     """One episode of a simulator's agents, a control step at a time (``run_episode``'s
     loop). Agents still running can leave it (``export``) and go on in another simulator of
@@ -218,6 +225,8 @@ class Episode:
         self.steps[idx] += 1
         self.simulated += len(idx)
         self.state = new
+        for hook in STEP_HOOKS:
+            hook(self, idx)
         if self.passed is not None:
             self.passed[idx, cell_index(new.pose[idx, :2], self.sim.maze.size)] = True
         if self.traces:

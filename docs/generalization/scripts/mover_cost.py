@@ -21,28 +21,24 @@ import numpy as np
 from neatnc_mj.task import episode
 
 
-def charged(step, cost: float, reach: float):  # noqa: ANN001, ANN201
-    """``Episode.step`` that also charges ``cost`` per step within ``reach`` of a mover."""
+def charge(cost: float, reach: float):  # noqa: ANN201
+    """A step hook (``episode.STEP_HOOKS``) that charges ``cost`` in the collision term for each
+    step a robot that ran it ends within ``reach`` of a mover."""
 
-    def step_and_charge(self):  # noqa: ANN001, ANN202
-        before = self.steps.copy()
-        ok = step(self)
-        if ok:
-            ran = np.flatnonzero(self.steps > before)
-            mv = self.state.movers
-            if len(ran) and mv.size:
-                pos = self.state.pose[ran, :2]
-                m = mv[None] if mv.ndim == 2 else mv[ran]
-                d = np.sqrt(((pos[:, None, :] - m) ** 2).sum(-1)).min(axis=1)
-                self.total.sums["collision"][ran] -= cost * (d < reach)
-        return ok
+    def hook(ep: episode.Episode, ran: np.ndarray) -> None:
+        mv = ep.state.movers
+        if len(ran) and mv.size:
+            pos = ep.state.pose[ran, :2]
+            m = mv[None] if mv.ndim == 2 else mv[ran]
+            d = np.sqrt(((pos[:, None, :] - m) ** 2).sum(-1)).min(axis=1)
+            ep.total.sums["collision"][ran] -= cost * (d < reach)
 
-    return step_and_charge
+    return hook
 
 
 if __name__ == "__main__":
     cost, reach = float(sys.argv[1]), float(sys.argv[2])
-    episode.Episode.step = charged(episode.Episode.step, cost, reach)
+    episode.STEP_HOOKS.append(charge(cost, reach))
     from neatnc_mj.cli.main import main
 
     sys.exit(main(sys.argv[3:]))

@@ -19,6 +19,7 @@ from neatnc_mj.core.errors import NeatncError
 from neatnc_mj.core.io import write_json
 from neatnc_mj.physics.sensing.border import DEFAULT_CELLS, check_sensing
 from neatnc_mj.physics.simulator import MOTIONS
+from neatnc_mj.runs.folder import RunFolder
 from neatnc_mj.runs.runjson import write_run_json
 from neatnc_mj.task.episode import EpisodeResult, evaluate
 from neatnc_mj.task.fitness import FITNESSES
@@ -107,7 +108,7 @@ def run_classical(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     write_run_json(out, algo, spec, versions())
-    write_json(out / "maze.json", maze.to_dict())
+    write_json(RunFolder(out).maze, maze.to_dict())
     keys = ("fitness", "path_length", "success", "collided", "steps")
     result = {
         **spec,
@@ -122,5 +123,5 @@ def run_classical(
         "agent_steps": res.agent_steps,
         "versions": versions(),
     }
-    write_json(out / "result.json", result)  # last: a folder with it is finished
+    write_json(RunFolder(out).result, result)  # last: a folder with it is finished
     return result

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from neatnc_mj.algos.driver import Driver, Player, Replayed, perturbed, sensing_budget
-from neatnc_mj.runs.folder import RunFolderError, RunInfo, fitness_of, maze_of, require
+from neatnc_mj.runs.folder import RunFolder, RunFolderError, RunInfo, fitness_of, maze_of, require
 from neatnc_mj.task.options import sim_options
 
 
@@ -33,16 +33,16 @@ class ClassicalDriver(Driver):
     def load(self, folder: Path, spec: dict[str, Any]) -> RunInfo:
         import json
 
-        require(folder, ("maze.json", "result.json"), "classical run")
+        require(folder, (RunFolder.MAZE, RunFolder.RESULT), "classical run")
         maze = maze_of(folder)
         try:
-            result = json.loads((folder / "result.json").read_text())
+            result = json.loads(RunFolder(folder).result.read_text())
         except (OSError, ValueError) as e:
             raise RunFolderError(f"{folder}/result.json cannot be read: {e}") from None
         seed = spec.get("seed")
         if isinstance(seed, bool) or not isinstance(seed, int):
             raise RunFolderError(f"{folder}/run.json does not say the run's seed")
-        fitness = fitness_of(folder, "result.json", result, "best_fitness")
+        fitness = fitness_of(folder, RunFolder.RESULT, result, "best_fitness")
         return RunInfo(folder, spec, maze, {"fitness": fitness})
 
     def player(self, info: RunInfo) -> Player:

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from neatnc_mj.algos.driver import Driver, Player, Replayed, perturbed, sensing_budget
-from neatnc_mj.runs.folder import RunFolderError, RunInfo, maze_of, require
+from neatnc_mj.runs.folder import RunFolder, RunFolderError, RunInfo, maze_of, require
 from neatnc_mj.task.options import sim_options
 
 
@@ -41,7 +41,11 @@ class NeatDriver(Driver):
         from neatnc_mj.algos.neat.config import EvolveError
         from neatnc_mj.algos.neat.replay import load_winner
 
-        require(folder, ("maze.json", "config.ini", "winner.json", "stats.json"), "run")
+        require(
+            folder,
+            (RunFolder.MAZE, RunFolder.CONFIG, RunFolder.WINNER_JSON, RunFolder.STATS),
+            "run",
+        )
         try:
             winner = load_winner(folder)
         except EvolveError as e:
@@ -78,7 +82,7 @@ class NeatDriver(Driver):
         return out | sensing_budget(algo, budget)
 
     def resumable(self, folder: Path) -> bool:
-        return (folder / "checkpoint.pkl").is_file()
+        return RunFolder(folder).checkpoint.is_file()
 
     def start(self, algo, maze, seed, budget, folder, tensorboard):
         from neatnc_mj.algos.neat.evolve import evolve
@@ -101,5 +105,5 @@ class NeatDriver(Driver):
     def convergence(self, folder: Path):
         from neatnc_mj.runs.folder import read_json_or_none
 
-        stats = read_json_or_none(folder / "stats.json")
+        stats = read_json_or_none(RunFolder(folder).stats)
         return ("generations", stats) if stats is not None else None

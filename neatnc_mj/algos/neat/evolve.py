@@ -10,6 +10,7 @@ checkpointed atomically, so a resumed run ends exactly as an uninterrupted one.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import os
 import random
@@ -29,15 +30,12 @@ from neatnc_mj.algos.neat.spec import VALIDATE_TOP, RunSpec, validation_episodes
 from neatnc_mj.algos.neat.state import (
     _read,
     _read_run,
-    _run_files,
     maze_rng,
     perturb_rng,
     train_set,
     world_rng,
 )
 from neatnc_mj.core.io import (
-    folder_lock,
-    new_run_folder,
     write_atomic,
     write_json,
     write_pickle,
@@ -46,6 +44,7 @@ from neatnc_mj.core.io import (
 from neatnc_mj.physics.perturb import PerturbError, episode_seed, parse_perturb
 from neatnc_mj.physics.sensing.border import check_sensing
 from neatnc_mj.physics.simulator import MOTIONS
+from neatnc_mj.runs.folder import RunFolder
 from neatnc_mj.runs.provenance import versions
 from neatnc_mj.task.episode import EpisodeResult
 from neatnc_mj.task.fitness import FITNESSES
@@ -86,11 +85,11 @@ def evolve(
     ``_evolve`` for the options). A resume holds the folder's lock: a second process resuming the
     same run is refused in one line."""
     out = Path(out)
-    if not resume or not out.is_dir():
-        return _evolve(spec, out, resume=resume, **kwargs)
-    busy = f"{out} is being resumed by another process: wait for it to end"
-    with folder_lock(out, busy):
-        return _evolve(spec, out, resume=resume, **kwargs)
+    with contextlib.ExitStack() as hold:
+        if resume and out.is_dir():
+            busy = f"{out} is being resumed by another process (or still runs): wait for it to end"
+            hold.enter_context(RunFolder(out).lock(busy))
+        return _evolve(spec, out, resume=resume, hold=hold, **kwargs)
 
 
 def _evolve(
@@ -100,6 +99,7 @@ def _evolve(
     config: str | Path | None = None,
     workers: int | None = None,
     resume: bool = False,
+    hold: contextlib.ExitStack,
     on_generation: Callable[[Progress], None] | None = None,
     tensorboard: str | Path | None = None,
     trust_checkpoint: bool = False,
@@ -112,7 +112,7 @@ def _evolve(
     ``backend="ray"`` evaluates each generation's ``workers`` chunks as Ray tasks (on the
     cluster at ``address``, whose nodes must see the run folder, or a local instance)."""
     out = Path(out)
-    files = _run_files(out)
+    files = RunFolder(out)
     if workers is not None and workers < 1:
         raise EvolveError(f"--workers must be at least 1, got {workers}")
     if backend not in BACKENDS:
@@ -121,14 +121,14 @@ def _evolve(
         raise EvolveError("--address is for --backend ray")
     workers = workers or os.cpu_count() or 1
     if resume:
-        if not files["run.json"].is_file():
+        if not files.run.is_file():
             raise EvolveError(f"{out} holds no run to resume (no run.json)")
         spec, maze = _read_run(out)
-        if files["result.json"].is_file():
-            return _read(files["result.json"], "json")
-        ckpt = _read(files["checkpoint.pkl"], "pickle", trust_checkpoint)
+        if files.result.is_file():
+            return _read(files.result, "json")
+        ckpt = _read(files.checkpoint, "pickle", trust_checkpoint)
         if not isinstance(ckpt, dict) or not {"population", "generation", "world"} <= set(ckpt):
-            raise EvolveError(f"{files['checkpoint.pkl']} is not a checkpoint of this program")
+            raise EvolveError(f"{files.checkpoint} is not a checkpoint of this program")
     else:
         assert spec is not None
         if spec.generations < 1:
@@ -213,21 +213,19 @@ def _evolve(
                 f"min_species_size {rc.min_species_size} in the config): neat-python could not "
                 f"breed a second generation; give --pop {keep} or more, or lower elitism"
             )
-        problem = new_run_folder(out)
-        if problem:
-            raise EvolveError(problem)
+        hold.enter_context(files.claim(EvolveError))
         src = Path(config) if config is not None else default_config_path(spec.algo)
         text = src.read_text()
-        write_atomic(files["config.ini"], text)
-        write_json(files["maze.json"], maze.to_dict())
+        write_atomic(files.config, text)
+        write_json(files.maze, maze.to_dict())
         if train is not None:  # the set as it was: files may change, generated mazes not
-            write_json(files["mazes.json"], [m.to_dict() for m in train])
+            write_json(files.mazes, [m.to_dict() for m in train])
         if val is not None:
-            write_json(files["validation.json"], [m.to_dict() for m in val])
+            write_json(files.validation, [m.to_dict() for m in val])
         if cur is not None:
-            write_json(files["curriculum.json"], [m.to_dict() for m in cur])
+            write_json(files.curriculum, [m.to_dict() for m in cur])
         ckpt = None
-    cfg = load_config(spec.algo, files["config.ini"], spec.pop)
+    cfg = load_config(spec.algo, files.config, spec.pop)
     if ckpt is None:
         population = neat.Population(cfg, seed=spec.seed)  # seeds Python's random
         world = world_rng(spec.seed)
@@ -273,19 +271,19 @@ def _novelty_scores(ckpt: dict[str, Any], parts: Sequence[EpisodeResult]) -> np.
     return scores
 
 
-def _save_checkpoint(files: dict[str, Path], spec: RunSpec, ckpt: dict[str, Any]) -> None:
+def _save_checkpoint(files: RunFolder, spec: RunSpec, ckpt: dict[str, Any]) -> None:
     from neatnc_mj.runs.runjson import write_run_json
 
-    write_run_json(files["run.json"].parent, spec.algo, spec.stored(), versions())
-    write_signed_pickle(files["checkpoint.pkl"], ckpt)
-    write_json(files["stats.json"], ckpt["history"])
+    write_run_json(files.path, spec.algo, spec.stored(), versions())
+    write_signed_pickle(files.checkpoint, ckpt)
+    write_json(files.stats, ckpt["history"])
 
 
 def _loop(
     spec: RunSpec,
     maze: Maze,
     cfg: neat.Config,
-    files: dict[str, Path],
+    files: RunFolder,
     ckpt: dict[str, Any],
     workers: int,
     on_generation: Callable[[Progress], None] | None,
@@ -299,15 +297,15 @@ def _loop(
     world = np.random.default_rng()
     world.bit_generator.state = ckpt["world"]
     evaluator = Evaluator(
-        maze, spec.algo, str(files["config.ini"]), workers, spec.options, backend, address
+        maze, spec.algo, str(files.config), workers, spec.options, backend, address
     )
-    train = train_set(files["mazes.json"].parent) if spec.train_mazes else None
+    train = train_set(files.path) if spec.train_mazes else None
     cur = None
     if spec.curriculum_mazes:
-        cur = train_set(files["curriculum.json"].parent, "curriculum.json")
+        cur = train_set(files.path, RunFolder.CURRICULUM)
     val = None
     if spec.validation_mazes:
-        vset = train_set(files["validation.json"].parent, "validation.json")
+        vset = train_set(files.path, RunFolder.VALIDATION)
         val = validation_episodes(vset, perturbed=bool(spec.perturb))
     mrng = prng = None
     if train is not None:
@@ -470,17 +468,16 @@ def _loop(
 
 
 def _finish(
-    spec: RunSpec, cfg: neat.Config, files: dict[str, Path], ckpt: dict[str, Any]
+    spec: RunSpec, cfg: neat.Config, files: RunFolder, ckpt: dict[str, Any]
 ) -> dict[str, Any]:
     from neat.export import export_network_json
 
-    out = files["run.json"].parent
     best = ckpt["best"]
     winner = {k: v for k, v in best.items()}
-    write_pickle(out / "winner.pkl", winner)
+    write_pickle(files.winner_pkl, winner)
     net = make_net(best["genome"], cfg)
     write_atomic(
-        out / "winner.json",
+        files.winner_json,
         export_network_json(
             net, metadata={"fitness": best["fitness"], "generation": best["generation"]}
         ),
@@ -533,5 +530,5 @@ def _finish(
         "solved": ckpt.get("solved", best["fitness"] >= cfg.fitness_threshold),
         "versions": versions(),
     }
-    write_json(files["result.json"], result)
+    write_json(files.result, result)
     return result

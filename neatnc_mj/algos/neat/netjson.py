@@ -9,6 +9,7 @@ computes exactly (bit for bit) what the network it was exported from computes.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +36,14 @@ def _function(defs: Any, spec: Any, where: str) -> Any:
         raise NetJSONError(f"{where}: unknown function {spec['name']!r}") from None
 
 
+def _finite(value: Any, what: str, where: str) -> float:
+    """``value`` as a float; a ``NetJSONError`` if it is not a finite number (NaN is no weight)."""
+    x = float(value)
+    if not math.isfinite(x):
+        raise NetJSONError(f"{where}: {what} is {x!r}, not a finite number")
+    return x
+
+
 def net_from_json(data: Any, where: str = "network") -> Any:
     """The neat-python network of an ``export_network_json`` document."""
     try:
@@ -45,14 +54,15 @@ def net_from_json(data: Any, where: str = "network") -> Any:
         links: dict[int, list[tuple[int, float]]] = {}
         for c in data["connections"]:
             if c.get("enabled", True):
-                links.setdefault(int(c["to"]), []).append((int(c["from"]), float(c["weight"])))
+                w = _finite(c["weight"], f"the weight {c['from']} -> {c['to']}", where)
+                links.setdefault(int(c["to"]), []).append((int(c["from"]), w))
         evals = [
             (
                 int(n["id"]),
                 _function(_ACTIVATIONS, n["activation"], f"{where}: node {n['id']}"),
                 _function(_AGGREGATIONS, n["aggregation"], f"{where}: node {n['id']}"),
-                float(n["bias"]),
-                float(n["response"]),
+                _finite(n["bias"], f"node {n['id']}'s bias", where),
+                _finite(n["response"], f"node {n['id']}'s response", where),
                 links.get(int(n["id"]), []),
             )
             for n in data["nodes"]

@@ -3,13 +3,12 @@ against the fitness it was given."""
 
 from __future__ import annotations
 
-import json
 import warnings
 
 import numpy as np
 
 from neatnc_mj.algos.driver import FITNESS_TOL
-from neatnc_mj.runs.folder import RunFolderError, RunInfo
+from neatnc_mj.runs.folder import RunFolder, RunFolderError, RunInfo
 from neatnc_mj.task.episode import Trace, with_perturb_seed
 from neatnc_mj.task.options import sim_options
 
@@ -23,7 +22,7 @@ def final_population_traces(info: RunInfo, trust: bool = False) -> list[Trace]:
     from neatnc_mj.core.io import UntrustedFile, read_signed_pickle
 
     algo = info.spec["algo"]
-    ck, st = info.path / "checkpoint.pkl", info.path / "stats.json"
+    ck, st = RunFolder(info.path).checkpoint, RunFolder(info.path).stats
     if not ck.is_file() or not st.is_file():
         warnings.warn(
             f"{info.path} has no checkpoint.pkl (an exported run?): the final generation's "
@@ -39,7 +38,7 @@ def final_population_traces(info: RunInfo, trust: bool = False) -> list[Trace]:
     except Exception as e:  # noqa: BLE001 (unpickling raises anything at all)
         raise RunFolderError(f"{ck} is unreadable (truncated or corrupt: {e})") from None
     try:
-        stats = json.loads(st.read_text())
+        stats = RunFolder(info.path).read_stats()
         genomes = list(ckpt["population"].population.values())
         last = stats[-1]
         if "phases" in last:
@@ -58,7 +57,7 @@ def final_population_traces(info: RunInfo, trust: bool = False) -> list[Trace]:
     res = evaluate_genomes(
         info.maze,
         algo,
-        str(info.path / "config.ini"),
+        str(RunFolder(info.path).config),
         genomes,
         phases,
         record=range(n),

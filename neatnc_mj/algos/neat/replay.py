@@ -3,6 +3,7 @@ trusted) and re-run in its own episodes, checked against its stored fitness."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -11,9 +12,14 @@ import numpy as np
 from neatnc_mj.algos.neat.config import EvolveError
 from neatnc_mj.algos.neat.evaluator import evaluate_nets, mean_result
 from neatnc_mj.algos.neat.spec import RunSpec
-from neatnc_mj.algos.neat.state import _read, _read_run, generation_phases, train_set
+from neatnc_mj.algos.neat.state import _read_run, generation_phases, train_set
+from neatnc_mj.runs.folder import RunFolder
 from neatnc_mj.runs.provenance import version_note
 from neatnc_mj.task.episode import with_perturb_seed
+
+
+def _count(x: Any) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool) and x >= 0
 
 
 def load_winner(run: str | Path) -> dict[str, Any]:
@@ -24,21 +30,27 @@ def load_winner(run: str | Path) -> dict[str, Any]:
     out = Path(run)
     spec, maze = _read_run(out)
     try:
-        net, meta = load_net(out / "winner.json")
+        net, meta = load_net(RunFolder(out).winner_json)
     except NetJSONError as e:
         raise EvolveError(str(e)) from None
-    if "generation" not in meta or "fitness" not in meta:
-        raise EvolveError(f"{out / 'winner.json'} does not say the winner's fitness and generation")
-    gen = int(meta["generation"])
-    stats = _read(out / "stats.json", "json")
+    gen, fit = meta.get("generation"), meta.get("fitness")
+    if not _count(gen) or isinstance(fit, bool) or not isinstance(fit, (int, float)):
+        raise EvolveError(
+            f"{RunFolder(out).winner_json} does not say the winner's fitness and generation"
+        )
+    if not math.isfinite(fit):
+        raise EvolveError(
+            f"{RunFolder(out).winner_json}: the winner's fitness is {fit!r}, not a number"
+        )
+    stats = RunFolder(out).read_stats()
     w = {"net": net, "fitness": float(meta["fitness"]), "generation": gen}
     if spec.train_mazes or spec.episodes_per_generation > 1:  # its K episodes' mazes, phases
         by_name = {m.name: m for m in train_set(out)} if spec.train_mazes else {maze.name: maze}
         if spec.curriculum_mazes:  # the winner may come from a curriculum generation
-            by_name |= {m.name: m for m in train_set(out, "curriculum.json")}
+            by_name |= {m.name: m for m in train_set(out, RunFolder.CURRICULUM)}
         st = stats[gen] if gen < len(stats) else {}
         if "mazes" not in st or any(n not in by_name for n in st["mazes"]):
-            raise EvolveError(f"{out / 'stats.json'} does not say the winner's mazes")
+            raise EvolveError(f"{RunFolder(out).stats} does not say the winner's mazes")
         w["mazes"] = [by_name[n] for n in st["mazes"]]
         w["phases"] = [np.asarray(ph, dtype=np.float64) for ph in st["phases"]]
         w["perturb_seeds"] = _perturb_seeds(out, spec, st, len(w["mazes"]))
@@ -62,14 +74,14 @@ def _perturb_seeds(out: Path, spec: RunSpec, st: dict[str, Any], n: int) -> list
         or len(seeds) != n
         or not all(isinstance(x, int) and not isinstance(x, bool) and 0 <= x < 2**63 for x in seeds)
     ):
-        raise EvolveError(f"{out / 'stats.json'} does not say the winner's perturbation seeds")
+        raise EvolveError(f"{RunFolder(out).stats} does not say the winner's perturbation seeds")
     return seeds
 
 
 def replay(run: str | Path) -> dict[str, Any]:
     """Re-run a finished run's winner in its world, with the movers it was scored with."""
     out = Path(run)
-    if not (out / "winner.json").is_file() or not (out / "run.json").is_file():
+    if not RunFolder(out).winner_json.is_file() or not RunFolder(out).run.is_file():
         raise EvolveError(f"{out} is not a finished run (no winner.json / run.json)")
     spec, maze = _read_run(out)
     w = load_winner(out)

@@ -15,13 +15,8 @@ from neatnc_mj.core.io import (
     UntrustedFile,
     read_signed_pickle,
 )
+from neatnc_mj.runs.folder import RunFolder
 from neatnc_mj.world.maze import Maze, draw_phases, maze_from_dict
-
-
-def _run_files(out: Path) -> dict[str, Path]:
-    names = ("run.json", "maze.json", "config.ini", "checkpoint.pkl", "stats.json", "result.json")
-    names += ("mazes.json", "validation.json", "curriculum.json")
-    return {n: out / n for n in names}
 
 
 def world_rng(seed: int) -> np.random.Generator:
@@ -40,7 +35,7 @@ def maze_rng(seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, 0x6D7A]))
 
 
-def train_set(out: Path, name: str = "mazes.json") -> list[Maze]:
+def train_set(out: Path, name: str = RunFolder.MAZES) -> list[Maze]:
     """The training mazes of a multi-maze run folder (``mazes.json``; or its validation set,
     ``validation.json``)."""
     data = _read(out / name, "json")
@@ -78,10 +73,10 @@ def _read_run(out: Path) -> tuple[RunSpec, Maze]:
     """The spec and the maze of the run in folder ``out``."""
     from neatnc_mj.runs.runjson import read_run_json
 
-    files = _run_files(out)
+    files = RunFolder(out)
     _, stored, _ = read_run_json(out)
     try:
         spec = RunSpec(**stored)
     except TypeError as e:
-        raise EvolveError(f"{files['run.json']} does not describe a run ({e})") from None
-    return spec, maze_from_dict(_read(files["maze.json"], "json"), str(files["maze.json"]))
+        raise EvolveError(f"{files.run} does not describe a run ({e})") from None
+    return spec, maze_from_dict(_read(files.maze, "json"), str(files.maze))

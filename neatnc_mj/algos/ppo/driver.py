@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from neatnc_mj.algos.driver import Driver, Player, Replayed, perturbed
-from neatnc_mj.runs.folder import RunFolderError, RunInfo, fitness_of, maze_of, require
+from neatnc_mj.runs.folder import RunFolder, RunFolderError, RunInfo, fitness_of, maze_of, require
 from neatnc_mj.task.options import sensing_options
 
 POLICY_RTOL = 1e-7
@@ -19,12 +19,12 @@ class PPOPlayer(Player):
     """A run's deterministic policy (its memory, for a recurrent one, reset every episode)."""
 
     def __init__(self, info: RunInfo) -> None:
-        from neatnc_mj.algos.ppo.train import load_model
+        from neatnc_mj.algos.ppo.policy import load_model
 
         self.model, self.observation = load_model(info.path), info.spec["observation"]
 
     def play(self, maze, seed, options, record):
-        from neatnc_mj.algos.ppo.train import run_policy
+        from neatnc_mj.algos.ppo.policy import run_policy
         from neatnc_mj.task.episode import Trace
 
         sensing = {k: v for k, v in options.items() if k != "motion"}
@@ -40,20 +40,20 @@ class PPODriver(Driver):
     def load(self, folder: Path, spec: dict[str, Any]) -> RunInfo:
         import json
 
-        require(folder, ("maze.json", "model.zip", "final_episode.json"), "PPO run")
+        require(folder, (RunFolder.MAZE, RunFolder.MODEL, RunFolder.FINAL_EPISODE), "PPO run")
         maze = maze_of(folder)
         try:
-            final = json.loads((folder / "final_episode.json").read_text())
+            final = json.loads(RunFolder(folder).final_episode.read_text())
         except (OSError, ValueError) as e:
             raise RunFolderError(f"{folder}: cannot read the run's files: {e}") from None
-        fitness = fitness_of(folder, "final_episode.json", final, "fitness")
+        fitness = fitness_of(folder, RunFolder.FINAL_EPISODE, final, "fitness")
         return RunInfo(folder, spec, maze, {"fitness": fitness})
 
     def player(self, info: RunInfo) -> Player:
         return PPOPlayer(info)
 
     def replay(self, info: RunInfo) -> Replayed:
-        from neatnc_mj.algos.ppo.train import load_model, run_policy
+        from neatnc_mj.algos.ppo.policy import load_model, run_policy
         from neatnc_mj.task.episode import Trace
 
         trace, spec = Trace(), info.spec
@@ -64,7 +64,7 @@ class PPODriver(Driver):
         return Replayed(trace, got, want, "the deterministic policy", POLICY_RTOL)
 
     def policy(self, info: RunInfo):
-        from neatnc_mj.algos.ppo.train import EpisodePolicy, load_model
+        from neatnc_mj.algos.ppo.policy import EpisodePolicy, load_model
 
         return EpisodePolicy(load_model(info.path))  # a recurrent policy's memory included
 
@@ -73,10 +73,11 @@ class PPODriver(Driver):
         return {"steps": b.steps, "envs": b.envs, "radar_range": b.radar_range} | perturbed(b)
 
     def resumable(self, folder: Path) -> bool:
-        return (folder / "run.json").is_file()
+        return RunFolder(folder).run.is_file()
 
     def start(self, algo, maze, seed, budget, folder, tensorboard):
-        from neatnc_mj.algos.ppo.train import PPOSpec, train_ppo
+        from neatnc_mj.algos.ppo.spec import PPOSpec
+        from neatnc_mj.algos.ppo.train import train_ppo
 
         b = budget
         spec = PPOSpec(
@@ -92,5 +93,5 @@ class PPODriver(Driver):
     def convergence(self, folder: Path):
         from neatnc_mj.runs.folder import read_json_or_none
 
-        ck = read_json_or_none(folder / "checkpoint.json")
+        ck = read_json_or_none(RunFolder(folder).ppo_progress)
         return ("episodes", ck) if ck is not None else None

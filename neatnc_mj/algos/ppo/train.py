@@ -11,184 +11,43 @@ the deterministic policy is run once at the end and its return is the run's fitn
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import random
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from neatnc_mj.core.errors import NeatncError
+from neatnc_mj.algos.ppo import spec as ppo_spec
+from neatnc_mj.algos.ppo.policy import run_policy
+from neatnc_mj.algos.ppo.spec import (
+    LSTM_SIZE,
+    PAPER,
+    PPOError,
+    PPOSpec,
+    _algo_class,
+    _sb3,
+    make_env,
+)
 from neatnc_mj.core.io import (
     UntrustedFile,
     atomic_path,
-    new_run_folder,
     read_signed_pickle,
     write_json,
     write_signed_pickle,
 )
 from neatnc_mj.physics.perturb import parse_perturb
-from neatnc_mj.physics.sensing.border import DEFAULT_CELLS, check_sensing
+from neatnc_mj.physics.sensing.border import check_sensing
+from neatnc_mj.runs.folder import RunFolder
 from neatnc_mj.runs.runjson import read_run_json, write_run_json
-from neatnc_mj.task.episode import Trace
 from neatnc_mj.task.fitness import FITNESSES
 from neatnc_mj.world.maze import Maze, maze_from_dict
 from neatnc_mj.world.mazegen import resolve_maze
-from neatnc_mj.world.robot import RADAR_RANGE
-
-PAPER = {
-    "gamma": 1.0,
-    "gae_lambda": 1.0,
-    "n_steps": 4096,
-    "batch_size": 128,
-    "learning_rate": 3e-4,
-    "net_arch": [128, 128],
-}
-
-
-TRAIN_THREADS = 1
-"""torch threads for PPO's update phase (acting always uses one). Measured on this project's
-2-core machine (8 envs, two 4096-step updates, ``python scripts/bench_ppo.py --threads 1,2``):
-one thread is as fast as two when the machine is quiet (4.8 s vs 4.9 s) and 3 times faster when
-another process uses the other core (5.1 s vs 15.3 s); one thread also keeps a run's floats
-independent of the machine's core count."""
-
-
-class PPOError(NeatncError, ValueError):
-    """A bad PPO request: bad budget, missing extra, an out folder in use."""
-
-
-@dataclass(frozen=True)
-class PPOSpec:
-    """What defines a PPO run (stored in ``run.json``)."""
-
-    maze: str
-    steps: int = 500_000
-    seed: int = 0
-    observation: str = "radar"
-    n_steps: int = PAPER["n_steps"]
-    """Steps per rollout (one PPO update), all envs together."""
-    batch_size: int = PAPER["batch_size"]
-    envs: int = 1
-    """Robots gathering each rollout (``n_steps / envs`` steps each), stepped together in one
-    simulator (``MazeVecEnv``); 1 is the paper's single env."""
-    cells: str = DEFAULT_CELLS
-    """The border-cell model, where the observation is ``cells``."""
-    radar_range: float = RADAR_RANGE
-    """The radar's range (m), where the observation is ``radar``."""
-    train_mazes: str | None = None
-    """A maze set to train in instead of ``maze``: a new maze from it at every episode."""
-    fitness: str = "paper"
-    """The reward's displacement term: ``paper`` or ``geodesic`` (``fitness.FITNESSES``)."""
-    perturb: str | None = None
-    """Perturbations trained under (``neatnc_mj.physics.perturb``), drawn at every env reset."""
-    recurrent: bool = False
-    """sb3-contrib's ``RecurrentPPO`` (``MlpLstmPolicy``: an LSTM of ``LSTM_SIZE`` before the
-    paper's MLP, its state carried through each episode) instead of ``PPO``."""
-
-    @property
-    def sensing(self) -> dict[str, Any]:
-        """The env's options of this run: sensing, the fitness where it is not the paper's, the
-        perturbations where there are some."""
-        opts = {"cells": self.cells, "radar_range": self.radar_range}
-        opts |= {"perturb": self.perturb} if self.perturb else {}
-        return opts | ({"fitness": self.fitness} if self.fitness != "paper" else {})
-
-
-LSTM_SIZE = 128
-"""Hidden units of the recurrent policy's LSTM (as wide as the paper's MLP layers)."""
-
-
-def _algo_class(recurrent: bool) -> Any:
-    """SB3's ``PPO``, or sb3-contrib's ``RecurrentPPO`` (one line if it is not installed)."""
-    if not recurrent:
-        return _sb3().PPO
-    _sb3()
-    try:
-        from sb3_contrib import RecurrentPPO
-    except ImportError:
-        raise PPOError(
-            "--recurrent needs sb3-contrib: pip install sb3-contrib (or the test extra)"
-        ) from None
-    return RecurrentPPO
-
-
-def _sb3() -> Any:
-    try:
-        import stable_baselines3
-    except ImportError:
-        raise PPOError(
-            "PPO needs the 'ppo' extra: pip install -e \".[ppo]\" (torch==2.13.0 CPU build, "
-            "stable-baselines3)"
-        ) from None
-    return stable_baselines3
-
-
-def make_env(
-    maze: Maze | list[Maze],
-    observation: str,
-    seed: int,
-    sense: tuple[str, ...] | None = None,
-    sensing: dict[str, Any] | None = None,
-) -> Any:
-    """The training env: the maze env (a list of mazes: ``RandomMazeEnv`` drawing one of them
-    at every reset) under a 1,000-step ``TimeLimit``, with episode stats."""
-    from gymnasium.wrappers import RecordEpisodeStatistics, TimeLimit
-
-    from neatnc_mj.envs import MAX_EPISODE_STEPS, MazeEnv, RandomMazeEnv
-
-    if isinstance(maze, list):
-        inner = RandomMazeEnv(observation, mazes=maze, sense=sense, **(sensing or {}))
-    else:
-        inner = MazeEnv(maze, observation, sense=sense, **(sensing or {}))
-    env = RecordEpisodeStatistics(TimeLimit(inner, MAX_EPISODE_STEPS))
-    env.reset(seed=seed)
-    env.action_space.seed(seed)
-    return env
-
-
-def run_policy(
-    model: Any,
-    maze: Maze,
-    observation: str,
-    seed: int,
-    trace: Trace | None = None,
-    sensing: dict[str, Any] | None = None,
-) -> dict[str, Any]:
-    """One episode of the deterministic policy; its return is the fitness (paper units).
-
-    With a ``trace``, every step is recorded into it (cells included), for rendering."""
-    sense = ("cells", "radar") if trace is not None else None
-    env = make_env(maze, observation, seed, sense, sensing)
-    obs, info = env.reset(seed=seed)
-    total, steps, done = 0.0, 0, False
-    terms = {k: 0.0 for k in info["terms"]}
-    if trace is not None:
-        trace.add(env.unwrapped.state, 0, 0.0)
-    act = EpisodePolicy(model)  # a recurrent policy's memory carried from step to step
-    while not done:
-        action = act(obs)
-        obs, reward, terminated, truncated, info = env.step(action)
-        total += float(reward)
-        steps += 1
-        for k, v in info["terms"].items():
-            terms[k] += v
-        done = terminated or truncated
-        if trace is not None:
-            trace.add(env.unwrapped.state, 0, total)
-    env.close()
-    return {
-        "fitness": total,
-        "path_length": info["path_length"],
-        "success": info["arrived"],
-        "collided": info["collided"],
-        "steps": steps,
-        "terms": terms,
-    }
 
 
 def _save_atomic(model: Any, path: Path) -> None:
@@ -243,10 +102,25 @@ def _read_checkpoint(path: Path, trust: bool = False) -> dict[str, Any]:
 
 
 def train_ppo(
+    spec: PPOSpec | None, out: str | Path, *, resume: bool = False, **kwargs: Any
+) -> dict[str, Any]:
+    """Train (or resume) PPO in folder ``out`` and return its result record (see ``_train``
+    for the options). A new run and a resume hold the folder's lock while they write it: a
+    second process starting or resuming a run in the same folder is refused in one line."""
+    out = Path(out)
+    with contextlib.ExitStack() as hold:
+        if resume and out.is_dir():
+            busy = f"{out} is being resumed by another process (or still runs): wait for it to end"
+            hold.enter_context(RunFolder(out).lock(busy))
+        return _train(spec, out, resume=resume, hold=hold, **kwargs)
+
+
+def _train(
     spec: PPOSpec | None,
     out: str | Path,
     *,
     resume: bool = False,
+    hold: contextlib.ExitStack,
     on_progress: Callable[[int, int], None] | None = None,
     tensorboard: str | Path | None = None,
     trust_checkpoint: bool = False,
@@ -260,7 +134,7 @@ def train_ppo(
 
     out = Path(out)
     if resume:
-        if not (out / "run.json").is_file():
+        if not RunFolder(out).run.is_file():
             raise PPOError(f"{out} holds no PPO run to resume (no run.json)")
         algo, stored, _ = read_run_json(out)
         if algo != "ppo":
@@ -269,10 +143,10 @@ def train_ppo(
             spec = PPOSpec(**stored)
         except TypeError as e:
             why = " ".join(str(e).split())
-            raise PPOError(f"{out / 'run.json'} does not describe a PPO run ({why})") from None
-        if (out / "result.json").is_file():
-            return json.loads((out / "result.json").read_text())
-        maze = maze_from_dict(json.loads((out / "maze.json").read_text()), str(out / "maze.json"))
+            raise PPOError(f"{RunFolder(out).run} does not describe a PPO run ({why})") from None
+        if RunFolder(out).result.is_file():
+            return json.loads(RunFolder(out).result.read_text())
+        maze = maze_from_dict(json.loads(RunFolder(out).maze.read_text()), str(RunFolder(out).maze))
     else:
         assert spec is not None
         if spec.steps < 1:
@@ -306,12 +180,10 @@ def train_ppo(
             maze = train[0]
         else:
             maze = resolve_maze(spec.maze)
-        problem = new_run_folder(out)
-        if problem:
-            raise PPOError(problem)
-        write_json(out / "maze.json", maze.to_dict())
+        hold.enter_context(RunFolder(out).claim(PPOError))
+        write_json(RunFolder(out).maze, maze.to_dict())
         if train is not None:
-            write_json(out / "mazes.json", [m.to_dict() for m in train])
+            write_json(RunFolder(out).mazes, [m.to_dict() for m in train])
         stored = asdict(spec)
         if not spec.perturb:  # a nominal run's run.json as before the option existed
             del stored["perturb"]
@@ -347,8 +219,8 @@ def train_ppo(
 
         env = MazeVecEnv(maze, spec.envs, spec.observation, **spec.sensing)
     algo = _algo_class(spec.recurrent)
-    ckpt, meta_path = out / "checkpoint.pkl", out / "checkpoint.json"
-    old_ckpt = out / "checkpoint.zip"  # runs from before the exact resume
+    ckpt, meta_path = RunFolder(out).checkpoint, RunFolder(out).ppo_progress
+    old_ckpt = RunFolder(out).ppo_checkpoint  # runs from before the exact resume
     if ckpt.is_file():
         state = _read_checkpoint(ckpt, trust_checkpoint)
         env.close()
@@ -420,7 +292,8 @@ def train_ppo(
                 write_json(meta_path, meta)
 
         def _on_rollout_end(self) -> None:
-            torch.set_num_threads(TRAIN_THREADS)  # the update's minibatches of 128 use them
+            # the update's minibatches of 128 use them
+            torch.set_num_threads(ppo_spec.TRAIN_THREADS)
 
     cb = Checkpoint(int(model.num_timesteps))
     remaining = spec.steps - model.num_timesteps
@@ -430,11 +303,11 @@ def train_ppo(
         )
     meta["wall_time_s"] += time.perf_counter() - cb.t0
     meta["timesteps"] = int(model.num_timesteps)
-    _save_atomic(model, out / "model.zip")
+    _save_atomic(model, RunFolder(out).model)
     write_json(meta_path, meta)
     env.close()
     final = run_policy(model, maze, spec.observation, spec.seed, sensing=spec.sensing)
-    write_json(out / "final_episode.json", final)
+    write_json(RunFolder(out).final_episode, final)
     extra: dict[str, Any] = {}
     if train is not None:  # the final policy once in every training maze
         eps = [final] + [
@@ -469,132 +342,10 @@ def train_ppo(
         **({"perturb": spec.perturb} if spec.perturb else {}),
         "versions": versions(),
     }
-    write_json(out / "result.json", result)
+    write_json(RunFolder(out).result, result)
     return result
 
 
 def _train_set(out: Path) -> list[Maze]:
-    data = json.loads((out / "mazes.json").read_text())
-    return [maze_from_dict(d, f"{out / 'mazes.json'}[{i}]") for i, d in enumerate(data)]
-
-
-def _data_objects(path: Path, observation: str, recurrent: bool = False) -> dict[str, Any]:
-    """What to put in place of every cloudpickled entry of a ``model.zip``'s ``data``, so that
-    SB3 unpickles none of them: the objects this program's PPO holds, rebuilt here (the spaces
-    from the run's observation, the policy and buffer classes, constant schedules). An entry
-    this program does not write is refused: the file was not made by ``train-ppo``."""
-    import collections
-    import zipfile
-
-    from stable_baselines3.common.buffers import RolloutBuffer
-    from stable_baselines3.common.policies import ActorCriticPolicy
-    from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule
-
-    from neatnc_mj.envs.batch import ACTION_SPACE, observation_space
-
-    try:
-        with zipfile.ZipFile(path) as z:
-            data = json.loads(z.read("data"))
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile, RuntimeError) as e:
-        raise PPOError(f"{path} is not a model of this program ({e})") from None
-    if not isinstance(data, dict):
-        raise PPOError(f"{path} is not a model of this program (its data is not an object)")
-    policy: Any = ActorCriticPolicy
-    if recurrent:
-        from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
-
-        policy = RecurrentActorCriticPolicy
-    known = {
-        "policy_class": policy,
-        "rollout_buffer_class": RolloutBuffer,
-        "observation_space": observation_space(observation),
-        "action_space": ACTION_SPACE,
-        "lr_schedule": FloatSchedule(ConstantSchedule(float(PAPER["learning_rate"]))),
-        "clip_range": FloatSchedule(ConstantSchedule(0.2)),  # SB3's default, which runs keep
-        "_last_obs": None,
-        "_last_episode_starts": None,
-        "_last_original_obs": None,
-        "ep_info_buffer": collections.deque(maxlen=100),
-        "ep_success_buffer": collections.deque(maxlen=100),
-    }
-    pickled = [k for k, v in data.items() if isinstance(v, dict) and ":serialized:" in v]
-    unknown = sorted(set(pickled) - set(known))
-    if unknown:
-        raise PPOError(
-            f"{path} holds pickled entries this program does not write ({', '.join(unknown)}): "
-            "refused, since reading them could run code"
-        )
-    return {k: v for k, v in known.items() if k in data}
-
-
-def strip_pickles(model_zip: bytes) -> bytes:
-    """A ``model.zip`` without the cloudpickled bytes of its ``data`` (their ``:type:`` kept):
-    what ``load_model`` reads of it is then all there is (``export_results.py`` shares this)."""
-    import zipfile
-
-    src = zipfile.ZipFile(io.BytesIO(model_zip))
-    data = json.loads(src.read("data"))
-    for v in data.values():
-        if isinstance(v, dict):
-            v.pop(":serialized:", None)
-    buf = io.BytesIO()
-    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as dst:
-        for name in src.namelist():
-            body = json.dumps(data, indent=4).encode() if name == "data" else src.read(name)
-            dst.writestr(name, body)
-    return buf.getvalue()
-
-
-def load_model(run: str | Path) -> Any:
-    """The trained model of a finished PPO run folder, read without unpickling anything: the
-    cloudpickled entries of ``model.zip`` are replaced by this program's own objects
-    (``_data_objects``) and its weights are read by torch's weights-only loader (SB3's)."""
-    _sb3()
-    path = Path(run) / "model.zip"
-    if not path.is_file():
-        raise PPOError(f"{run} is not a finished PPO run (no model.zip)")
-    stored = read_run_json(Path(run))[1]
-    observation = str(stored.get("observation", "radar"))
-    if observation not in ("radar", "cells"):
-        raise PPOError(f"{run}/run.json: unknown observation {observation!r}")
-    recurrent = stored.get("recurrent", False)
-    if not isinstance(recurrent, bool):
-        raise PPOError(f"{run}/run.json: recurrent must be true or false, got {recurrent!r}")
-    algo = _algo_class(recurrent)
-    custom = _data_objects(path, observation, recurrent)
-    try:
-        model = algo.load(path, device="cpu", custom_objects=custom)
-    except Exception as e:  # noqa: BLE001 (a hostile or damaged zip raises anything at all)
-        why = " ".join(str(e).split())[:200] or type(e).__name__
-        raise PPOError(f"{path} cannot be loaded as this program's model: {why}") from None
-    want = tuple(custom["observation_space"].shape)
-    if tuple(model.policy.observation_space.shape) != want:
-        raise PPOError(f"{path}: its policy does not take {observation} observations")
-    return model
-
-
-class EpisodePolicy:
-    """obs -> action of a loaded model, one episode at a time: a recurrent policy carries its
-    LSTM state from step to step (``new_episode()`` clears it); PPO's carries nothing."""
-
-    def __init__(self, model: Any) -> None:
-        self.model = model
-        self.new_episode()
-
-    def new_episode(self) -> None:
-        self._memory: Any = None
-        self._start = np.ones(1, dtype=bool)
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        batch = np.asarray(obs, dtype=np.float32)[None]
-        action, self._memory = self.model.predict(
-            batch, self._memory, self._start, deterministic=True
-        )
-        self._start[:] = False
-        return np.asarray(action)[0]
-
-
-def predict_actions(model: Any, observations: np.ndarray) -> np.ndarray:
-    """Deterministic actions for a batch of observations."""
-    actions, _ = model.predict(observations, deterministic=True)
-    return np.asarray(actions)
+    data = json.loads(RunFolder(out).mazes.read_text())
+    return [maze_from_dict(d, f"{RunFolder(out).mazes}[{i}]") for i, d in enumerate(data)]
