@@ -13,8 +13,8 @@ import json
 import sys
 from pathlib import Path
 
-from neatnc_mj.algos.neat.config import EvolveError
 from neatnc_mj.algos.neat.replay import replay
+from neatnc_mj.core.errors import NeatncError
 from neatnc_mj.runs.provenance import version_note
 
 
@@ -41,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
         stored = json.loads((run / "result.json").read_text())
         try:
             r = replay(run)
-        except EvolveError as e:
+        except NeatncError as e:  # a bad run file names itself
             print(f"| {key} | | cannot replay: {e} | | no | no |")
             bad += 1
             continue

@@ -5,8 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from neatnc_mj.core.errors import NeatncError
 
-class TensorBoardMissing(ImportError):
+
+class TensorBoardMissing(NeatncError, ImportError):
     """``--tensorboard`` was asked for without torch and tensorboard installed."""
 
 

@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from neatnc_mj.core.errors import NeatncError
 from neatnc_mj.physics import kernels
 from neatnc_mj.physics.perturb import Perturbation, Perturber, episode_seed, parse_perturb
 from neatnc_mj.physics.sensing import cells as cells_mod
@@ -46,7 +47,7 @@ from neatnc_mj.world.robot import (
 )
 
 
-class SimulationError(RuntimeError):
+class SimulationError(NeatncError, RuntimeError):
     """MuJoCo's integration diverged; the run is reported, never silently reset."""
 
 

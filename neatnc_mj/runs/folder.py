@@ -71,10 +71,7 @@ def controller_info(algo: str, cells: str | None = None) -> RunInfo:
     from neatnc_mj.world.robot import RADAR_RANGE
 
     a = algorithms.get(algo, ("classical",), "classical controller")
-    try:
-        cells = check_sensing(cells or DEFAULT_CELLS, RADAR_RANGE)
-    except ValueError as e:
-        raise RunFolderError(str(e)) from None
+    cells = check_sensing(cells or DEFAULT_CELLS, RADAR_RANGE)
     spec = {"algo": a.name, "cells": cells, "radar_range": RADAR_RANGE}
     return RunInfo(None, spec, None, {})
 
@@ -96,14 +93,10 @@ def _missing(p: Path, names: tuple[str, ...], what: str) -> None:
 
 
 def _load_neat_run(p: Path, spec: dict[str, Any]) -> RunInfo:
-    from neatnc_mj.algos.neat.config import EvolveError
     from neatnc_mj.algos.neat.replay import load_winner
 
     _missing(p, ("maze.json", "config.ini", "winner.json", "stats.json"), "run")
-    try:
-        winner = load_winner(p)
-    except EvolveError as e:
-        raise RunFolderError(str(e)) from None
+    winner = load_winner(p)
     maze = _maze(p)
     if "mazes" in winner:  # a multi-maze run: its first maze is the one a single view shows
         maze = winner["mazes"][0]

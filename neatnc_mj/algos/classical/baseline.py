@@ -80,10 +80,7 @@ def run_classical(
     from neatnc_mj.runs.provenance import versions
 
     algorithms.get(algo, ("classical",), "classical controller")
-    try:
-        cells = check_sensing(cells, RADAR_RANGE)
-    except ValueError as e:
-        raise BaselineError(str(e)) from None
+    cells = check_sensing(cells, RADAR_RANGE)
     if motion not in MOTIONS:
         raise BaselineError(f"unknown motion {motion!r}: choose one of {', '.join(MOTIONS)}")
     if fitness not in FITNESSES:

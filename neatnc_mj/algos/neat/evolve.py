@@ -133,10 +133,7 @@ def _evolve(
         assert spec is not None
         if spec.generations < 1:
             raise EvolveError(f"--generations must be at least 1, got {spec.generations}")
-        try:
-            spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
-        except ValueError as e:
-            raise EvolveError(str(e)) from None
+        spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
         if spec.fitness not in FITNESSES:
             raise EvolveError(
                 f"--fitness must be one of {', '.join(FITNESSES)}, got {spec.fitness!r}"
@@ -249,12 +246,9 @@ def _evolve(
         _save_checkpoint(files, spec, ckpt)
     writer = None
     if tensorboard is not None:
-        from neatnc_mj.core.tb import TensorBoardMissing, scalar_writer
+        from neatnc_mj.core.tb import scalar_writer
 
-        try:
-            writer = scalar_writer(tensorboard, purge_step=ckpt["generation"])
-        except TensorBoardMissing as e:
-            raise EvolveError(str(e)) from None
+        writer = scalar_writer(tensorboard, purge_step=ckpt["generation"])
     try:
         return _loop(spec, maze, cfg, files, ckpt, workers, on_generation, writer, backend, address)
     finally:

@@ -19,14 +19,11 @@ from neatnc_mj.task.episode import with_perturb_seed
 def load_winner(run: str | Path) -> dict[str, Any]:
     """A finished run's winner without unpickling anything: its network from ``winner.json``,
     its fitness and generation, and the mover phases it was scored with (``stats.json``)."""
-    from neatnc_mj.algos.neat.netjson import NetJSONError, load_net
+    from neatnc_mj.algos.neat.netjson import load_net
 
     out = Path(run)
     spec, maze = _read_run(out)
-    try:
-        net, meta = load_net(out / "winner.json")
-    except NetJSONError as e:
-        raise EvolveError(str(e)) from None
+    net, meta = load_net(out / "winner.json")
     if "generation" not in meta or "fitness" not in meta:
         raise EvolveError(f"{out / 'winner.json'} does not say the winner's fitness and generation")
     gen = int(meta["generation"])

@@ -65,8 +65,8 @@ def _read(path: Path, kind: str, trust: bool = False) -> Any:
         if kind == "json":
             return json.loads(path.read_bytes())
         return read_signed_pickle(path, trust)
-    except UntrustedFile as e:
-        raise EvolveError(str(e)) from None
+    except UntrustedFile:
+        raise  # as it is: its message names the file and --trust-checkpoint
     except FileNotFoundError:
         raise EvolveError(f"{path} is missing: the run folder is incomplete") from None
     except Exception as e:  # noqa: BLE001 (unpickling raises anything at all)

@@ -232,8 +232,8 @@ def _read_checkpoint(path: Path, trust: bool = False) -> dict[str, Any]:
     ``PPOError``."""
     try:
         state = read_signed_pickle(path, trust)
-    except UntrustedFile as e:
-        raise PPOError(str(e)) from None
+    except UntrustedFile:
+        raise  # as it is: its message names the file and --trust-checkpoint
     except Exception as e:  # noqa: BLE001 (unpickling raises anything at all)
         why = " ".join(str(e).split()) or type(e).__name__
         raise PPOError(f"{path} is unreadable (truncated or corrupt: {why})") from None
@@ -292,11 +292,8 @@ def train_ppo(
         if spec.fitness not in FITNESSES:
             raise PPOError(f"--fitness must be one of {', '.join(FITNESSES)}, got {spec.fitness!r}")
         _algo_class(spec.recurrent)  # the extra it needs is there
-        try:
-            spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
-            pert = parse_perturb(spec.perturb)
-        except ValueError as e:
-            raise PPOError(str(e)) from None
+        spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
+        pert = parse_perturb(spec.perturb)
         spec = replace(spec, perturb=pert.spec if pert is not None else None)
         train = None
         if spec.train_mazes:

@@ -31,6 +31,7 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 
+from neatnc_mj.core.errors import NeatncError
 from neatnc_mj.physics.sensing import cells as cells_mod
 from neatnc_mj.physics.sensing.occupancy import Occupancy
 from neatnc_mj.physics.sensing.rays import N_RAYS, RayFan
@@ -39,6 +40,10 @@ from neatnc_mj.world.mjcf import GROUP_OBSTACLE
 DEFAULT_CELLS = "spine"
 """The border-cell model of every run that does not name one."""
 SHAPES = ("shape", "spine")
+
+
+class SensingError(NeatncError, ValueError):
+    """A run's sensing options are bad: its message names the option (``--cells``, ...)."""
 
 
 def obstacles(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
@@ -288,11 +293,11 @@ def canonical_cells(text: str) -> str:
 
 
 def check_sensing(cells: str, radar_range: float) -> str:
-    """Check a run's sensing options; the canonical ``cells`` (ValueError naming the option)."""
+    """Check a run's sensing options; the canonical ``cells`` (SensingError naming the option)."""
     try:
         canonical = canonical_cells(cells)
     except ValueError as e:
-        raise ValueError(f"--cells: {e}") from None
+        raise SensingError(f"--cells: {e}") from None
     if not radar_range > 0:
-        raise ValueError(f"--radar-range must be > 0 (m), got {radar_range}")
+        raise SensingError(f"--radar-range must be > 0 (m), got {radar_range}")
     return canonical
