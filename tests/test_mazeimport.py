@@ -112,3 +112,23 @@ def test_a_binary_or_missing_file_is_refused(tmp_path: Path, capsys) -> None:  #
         main(["maze", "import", str(tmp_path / "nope.txt"), "--out", str(tmp_path / "o.json")]) == 2
     )
     assert "cannot read" in capsys.readouterr().err
+
+
+def test_a_corridor_narrower_than_the_robot_is_refused(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    """Rooms the robot fits in, joined by a corridor of one 0.15 m cell: the grid is connected,
+    but ``import_file`` refuses it, and the command prints that as one line."""
+    from neatnc_mj.world.mazeimport import import_file
+
+    full, room = "*" * 54, "*   " + "*" * 46 + "   *"
+    src = tmp_path / "narrow.txt"
+    src.write_text("\n".join([full, room, "* P " + " " * 46 + " G *", room, full]))
+    import_text(src.read_text(), "narrow", min_corridor=0.1)  # the grid itself is fine
+    with pytest.raises(MazeError, match="the robot cannot drive from the spawn point"):
+        import_file(src, min_corridor=0.1)
+    out = tmp_path / "n.json"
+    assert main(["maze", "import", str(src), "--out", str(out), "--min-corridor", "0.1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        f"neatnc maze: error: {src}: the robot cannot drive from the spawn point to the goal"
+    )
+    assert not out.exists()

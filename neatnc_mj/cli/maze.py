@@ -37,17 +37,12 @@ def _size(text: str) -> tuple[float, float]:
 def cmd_import(args: argparse.Namespace) -> None:
     from neatnc_mj.cli.args import check_out_file
     from neatnc_mj.world.maze import save_maze
-    from neatnc_mj.world.mazegen import reachable
     from neatnc_mj.world.mazeimport import import_file
 
     out = check_out_file(args.out, (".json", ".toml"), "--out")
     if args.png is not None:
         check_out_file(args.png, (".png",), "--png")
     maze = import_file(args.file, args.size, args.min_corridor)
-    if not reachable(maze):
-        from neatnc_mj.world.maze import MazeError
-
-        raise MazeError(f"{args.file}: the robot cannot drive from the spawn point to the goal")
     save_maze(maze, out)
     w, h = maze.size
     cell = maze.see_zone[2] - maze.see_zone[0]  # the goal zone is one cell

@@ -21,6 +21,7 @@ from collections import deque
 from pathlib import Path
 
 from neatnc_mj.world.maze import ARENA, GOAL_RADIUS, Maze, MazeError, Wall, _read_small
+from neatnc_mj.world.mazegen import reachable
 
 WALL = "*"
 FLOOR = " ."
@@ -160,8 +161,9 @@ def import_text(
 def import_file(
     path: str | Path, size: tuple[float, float] = ARENA, min_corridor: float = 1.0
 ) -> Maze:
-    """``import_text`` of a file (its stem names the maze); one-line errors for a missing,
-    oversized, binary or malformed file."""
+    """``import_text`` of a file (its stem names the maze), checked that the robot can drive from
+    the start to the goal (``mazegen.reachable``); one-line errors for a missing, oversized,
+    binary or malformed file and for a maze the robot cannot cross."""
     p = Path(path)
     try:
         raw = _read_small(p)
@@ -174,4 +176,7 @@ def import_file(
     name = p.stem
     if not (0 < len(name) <= 100 and name.isprintable()):
         raise MazeError(f"{p}: the file's name must be 1-100 printable characters")
-    return import_text(text, name, size, min_corridor, str(p))
+    maze = import_text(text, name, size, min_corridor, str(p))
+    if not reachable(maze):
+        raise MazeError(f"{path}: the robot cannot drive from the spawn point to the goal")
+    return maze
