@@ -15,7 +15,6 @@ algorithm and maze (the ones ``neatnc report --videos`` renders).
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 import warnings
 import zipfile
@@ -81,10 +80,6 @@ def export(src: Path, dst: Path, models: str = "all") -> tuple[int, int]:
     return len(rows), n_bytes
 
 
-def _terminate(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
-
-
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("src", type=Path, help="results folder of `neatnc experiment`")
@@ -94,10 +89,11 @@ def main() -> None:
     import neatnc_mj.algos.ppo.train  # noqa: F401
     import neatnc_mj.core.io  # noqa: F401  (imported before a kill can land inside an import)
     import neatnc_mj.studies.report  # noqa: F401
+    from neatnc_mj.core.signals import sigterm_interrupts
 
-    signal.signal(signal.SIGTERM, _terminate)  # `kill` ends it as Ctrl-C: no temporary files
     try:
-        n, size = export(args.src, args.dst, args.models)
+        with sigterm_interrupts():  # `kill` ends it as Ctrl-C: no temporary files
+            n, size = export(args.src, args.dst, args.models)
     except KeyboardInterrupt:
         print("export_results: interrupted; every file copied so far is whole", file=sys.stderr)
         sys.exit(130)

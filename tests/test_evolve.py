@@ -307,7 +307,7 @@ def test_workers_end_under_the_cli_sigterm_handler() -> None:
     from importlib import resources
 
     from neatnc_mj.algos.neat.evaluator import Evaluator
-    from neatnc_mj.cli.main import main as cli
+    from neatnc_mj.core import signals
     from neatnc_mj.world.mazegen import resolve_maze
 
     cfg = str(resources.files("neatnc_mj") / "configs" / "neat-nc.ini")
@@ -315,7 +315,7 @@ def test_workers_end_under_the_cli_sigterm_handler() -> None:
     def hung(signum: int, frame: object) -> None:  # not an OSError: Popen.poll swallows those
         raise AssertionError("a worker pool did not end")
 
-    before = signal.signal(signal.SIGTERM, cli._terminate)
+    before = signal.signal(signal.SIGTERM, signals.interrupt)
     alarm = signal.signal(signal.SIGALRM, hung)
     signal.alarm(120)
     try:

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from neatnc_mj.core.errors import NeatncError
+from neatnc_mj.core.signals import default_sigterm_while_forking, worker_signals
 from neatnc_mj.physics.perturb import level_spec, parse_perturb
 
 
@@ -179,7 +180,10 @@ def robustness(
         return {**question, "levels": [float(x) for x in levels], "specs": specs, "rows": mine,
                 "curves": curves(mine)}  # fmt: skip
 
-    pool = mp.get_context("fork").Pool(workers) if workers > 1 and len(todo) > 1 else None
+    pool = None
+    if workers > 1 and len(todo) > 1:
+        with default_sigterm_while_forking():  # workers leave SIGTERM and Ctrl-C to this one
+            pool = mp.get_context("fork").Pool(workers, initializer=worker_signals)
     try:
         results = pool.imap(_point, todo) if pool is not None else map(_point, todo)
         for row in results:

@@ -3,15 +3,12 @@ simulated alone, so the result does not depend on the number of workers."""
 
 from __future__ import annotations
 
-import contextlib
 import multiprocessing as mp
 import os
 import random
-import signal
 import sys
-import threading
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,6 +18,7 @@ import numpy as np
 from neatnc_mj.algos.neat import handoff
 from neatnc_mj.algos.neat.config import _WORKER_CONFIGS, ALGOS, EvolveError, load_config, make_net
 from neatnc_mj.algos.neat.handoff import TaskTime
+from neatnc_mj.core.signals import default_sigterm_while_forking, worker_signals
 from neatnc_mj.task.episode import EpisodeResult, concat, evaluate, with_perturb_seed
 from neatnc_mj.world.maze import Maze
 
@@ -76,35 +74,8 @@ class EvalTime:
 
 def _worker_init(coord: handoff.Coordination) -> None:
     """A local pool worker's start: its signals, and the pool's work sharing."""
-    _worker_signals()
+    worker_signals()
     handoff.attach(coord)
-
-
-@contextlib.contextmanager
-def _forked_with_default_sigterm() -> Iterator[None]:
-    """SIGTERM at the system's default while the pool forks its workers (main thread only), so
-    that none starts with a Python handler: a SIGTERM that reached a worker between its fork and
-    its initializer was run by the inherited handler (the CLI's, which raises KeyboardInterrupt
-    wherever the worker was) or dropped by CPython once the initializer had reset it (bpo-43406),
-    and ``Pool.terminate`` then waited for ever on a worker that lived on (reproduced: 1 pool in
-    63 made and terminated at once under load)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    before = signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, before)
-
-
-def _worker_signals() -> None:
-    """A forked worker leaves SIGTERM to the system and Ctrl-C to the main process. Forked
-    from the CLI it inherits the handler that turns SIGTERM into KeyboardInterrupt; once (CI,
-    `neatnc evolve --workers 2` in a test) ``Pool.terminate`` then waited for ever on a worker
-    still waiting for its next task, so a terminated worker now simply ends."""
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 BACKENDS = ("local", "ray")
@@ -160,7 +131,7 @@ class Evaluator:
         elif workers > 1:
             ctx = mp.get_context(WORKER_START)
             self._coord = handoff.Coordination(ctx)
-            with _forked_with_default_sigterm():
+            with default_sigterm_while_forking():
                 self._pool = ctx.Pool(workers, initializer=_worker_init, initargs=(self._coord,))
 
     def __call__(
