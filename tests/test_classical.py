@@ -93,8 +93,8 @@ def test_classical_controllers_drive_in_physics() -> None:
 def test_a_classical_sweep_reports_evaluates_and_renders(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from neatnc_mj.cli.render import winner_trace
     from neatnc_mj.runs.folder import load_run
+    from neatnc_mj.studies.traces import winner_trace
 
     out = tmp_path / "grid"
     argv = ["experiment", "--algos", "wall-follower,bug2", "--mazes", "dynamic"]

@@ -140,7 +140,8 @@ def test_a_ppo_run_with_the_geodesic_reward_records_it_and_renders_its_episode(t
     import json
 
     from neatnc_mj.algos.ppo.train import PPOSpec, train_ppo
-    from neatnc_mj.cli.render import load_run, winner_trace
+    from neatnc_mj.runs.folder import load_run
+    from neatnc_mj.studies.traces import winner_trace
 
     spec = PPOSpec("dynamic", steps=256, seed=2, n_steps=128, batch_size=64, envs=2,
                    fitness="geodesic")  # fmt: skip

@@ -20,8 +20,9 @@ import pytest
 from neatnc_mj.algos.neat.evolve import evolve
 from neatnc_mj.algos.neat.spec import RunSpec
 from neatnc_mj.cli.main import main
-from neatnc_mj.cli.render import load_run, winner_trace
 from neatnc_mj.physics.sensing.cells import HEAD, SPEED
+from neatnc_mj.runs.folder import load_run
+from neatnc_mj.studies.traces import winner_trace
 from neatnc_mj.task.episode import Trace
 from neatnc_mj.viz import render as R
 from neatnc_mj.world.maze import paper_maze
@@ -347,7 +348,7 @@ def test_a_winner_that_re_simulates_otherwise_warns_in_a_report(run_dir, tmp_pat
     import json
     import shutil
 
-    from neatnc_mj.cli.render import render_run
+    from neatnc_mj.studies.renderrun import render_run
 
     odd = tmp_path / "odd"
     shutil.copytree(run_dir, odd)

@@ -280,3 +280,45 @@ def test_best_runs_get_linked_videos(tmp_path: Path) -> None:
     video.write_bytes(b"\x00\x00\x00\x18ftypmp42")
     md = write_report(root, tmp_path / "docs" / "report.md", {best[0]["key"]: video}).read_text()
     assert f"[videos/{best[0]['key']}.mp4](videos/{best[0]['key']}.mp4)" in md
+
+
+def test_report_videos_renders_each_best_run_once(tmp_path: Path, capsys, monkeypatch) -> None:  # noqa: ANN001
+    """``neatnc report --videos``: each best run's video is drawn (by ``render_run``, stubbed
+    here) into ``videos/`` beside the report and linked; a second call keeps them."""
+    from neatnc_mj.cli.main import main
+    from neatnc_mj.studies import renderrun
+    from neatnc_mj.studies.report import best_runs, load_rows
+
+    drawn = []
+
+    def render_run(run, out, **kw):  # noqa: ANN001, ANN003, ANN202
+        assert kw == {"progress": False, "strict": False}
+        drawn.append(Path(run).name)
+        Path(out).write_bytes(b"\x00\x00\x00\x18ftypmp42")
+        return [Path(out)]
+
+    monkeypatch.setattr(renderrun, "render_run", render_run)
+    root = make_root(tmp_path / "results")
+    best = best_runs(load_rows(root))
+    md = tmp_path / "docs" / "report.md"
+    assert main(["report", str(root), "--out", str(md), "--videos", "--quiet"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines == [
+        *(
+            f"rendering {md.parent / 'videos' / (b['key'] + '.mp4')} "
+            f"(best {b['algo']} run on {b['maze']})"
+            for b in best
+        ),
+        f"wrote {md}",
+    ]
+    assert drawn == [Path(b["run"]).name for b in best]
+    text = md.read_text()
+    assert all(f"(videos/{b['key']}.mp4)" in text for b in best)
+    assert main(["report", str(root), "--out", str(md), "--videos", "--quiet"]) == 0
+    assert capsys.readouterr().out.splitlines() == [f"wrote {md}"]
+    assert len(drawn) == len(best)
+    assert main(["report", str(tmp_path / "nope"), "--videos"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"neatnc report: error: {tmp_path / 'nope'} is not a folder: give the --out folder of an "
+        "experiment"
+    )

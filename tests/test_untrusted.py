@@ -101,7 +101,8 @@ def test_a_trusted_unsigned_checkpoint_resumes(interrupted, tmp_path, capsys):
 
 
 def test_a_map_of_a_run_with_an_unsigned_checkpoint_draws_the_winner_alone(interrupted, tmp_path):
-    from neatnc_mj.cli.render import load_run, population_traces
+    from neatnc_mj.runs.folder import load_run
+    from neatnc_mj.studies.traces import population_traces
 
     run = tmp_path / "r"
     shutil.copytree(interrupted, run)

@@ -1,19 +1,18 @@
-"""What every ``neatnc`` command shares: the user-error class and the common options.
+"""What every ``neatnc`` command shares: the common options (and, from the library, the
+user-error class and the output-path check the commands name here).
 
-The command modules (``cli_*.py``) and ``cli.py`` (the parser and ``main``) import this module;
-it imports none of them, so the command line has no import circle.
+The command modules (``cli/*.py``) and ``cli/main.py`` (the parser and ``main``) import this
+module; it imports none of them, so the command line has no import circle.
 """
 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from neatnc_mj.core.errors import NeatncError
+from neatnc_mj.core.errors import UserError
+from neatnc_mj.core.io import TMP_EXTRA, check_out_file
 
-
-class UserError(NeatncError):
-    """A problem with the user's input: printed as one line, exit status 2."""
+__all__ = ["TMP_EXTRA", "UserError", "check_out_file"]  # the library's, named here as before
 
 
 def _cells_arg(text: str) -> str:
@@ -44,34 +43,6 @@ def add_tensorboard_arg(s: argparse.ArgumentParser, what: str) -> None:
         metavar="DIR",
         help=f"write TensorBoard event files ({what}) to DIR (needs the ppo extra)",
     )
-
-
-def check_out_file(path: str | Path, suffixes: tuple[str, ...], flag: str) -> Path:
-    """``path`` if a file can be written there, else a one-line ``UserError`` that says why:
-    the wrong suffix, a folder, a symbolic link, under a regular file, or a name too long for
-    the file system (the atomic write's temporary name included). Missing folders are fine:
-    writes create them."""
-    p = Path(path)
-    if p.suffix.lower() not in suffixes:
-        raise UserError(f"{flag} {p}: give a path ending in {' or '.join(suffixes)}")
-    parts = [part for part in p.parts if part != "/"]
-    if any(len(part.encode()) + TMP_EXTRA > 255 for part in parts) or len(str(p)) > 4000:
-        raise UserError(f"{flag} {str(p)[:60]}...: a name too long for the file system")
-    if p.is_symlink():
-        raise UserError(f"{flag} {p}: is a symbolic link; give the path of a file itself")
-    if p.is_dir():
-        raise UserError(f"{flag} {p}: is a folder; give a file path ending in {suffixes[0]}")
-    for up in p.parents:
-        if up.exists() or up.is_symlink():
-            if not up.is_dir():
-                raise UserError(f"{flag} {p}: {up} is a file, not a folder")
-            break
-    return p
-
-
-TMP_EXTRA = 24
-"""What an atomic write adds to a name for its temporary file (``.NAME.XXXXXXXX.tmp.mp4``);
-names are held to 255 bytes, the limit of Linux's file systems."""
 
 
 def add_fitness_arg(s: argparse.ArgumentParser) -> None:

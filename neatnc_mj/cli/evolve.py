@@ -1,4 +1,4 @@
-"""``neatnc evolve`` and ``neatnc replay``."""
+"""``neatnc evolve``: a controller evolved in a MuJoCo maze (NEAT-NC or vanilla NEAT)."""
 
 from __future__ import annotations
 
@@ -112,35 +112,10 @@ def cmd_evolve(args: argparse.Namespace) -> None:
         for bar in bars:
             bar.close()
     if args.video:
-        from neatnc_mj.cli.render import render_run
+        from neatnc_mj.studies.renderrun import render_run
 
         render_run(out, out / "best.mp4")
     print(_summary(result, out))
-
-
-def cmd_replay(args: argparse.Namespace) -> None:
-    from neatnc_mj.algos.neat.replay import replay
-
-    r = replay(args.run)
-    terms = ", ".join(f"{k} {v:.1f}" for k, v in r["terms"].items())
-    for name, m in zip(r.get("mazes", []), r.get("per_maze", []), strict=True):
-        print(
-            f"{name:28} fitness {m['fitness']:8.1f}, path {m['path_length']:.0f} cm, "
-            f"{'success' if m['success'] else 'no success'}"
-        )
-    print(
-        f"winner of generation {r['generation']}: fitness {r['fitness']:.1f}, "
-        f"path {r['path_length']:.0f} cm, {'success' if r['success'] else 'no success'}, "
-        f"{'collided' if r['collided'] else 'no collision'}, {r['steps']} steps\n"
-        f"terms: {terms}"
-    )
-    if r["reproduces"]:
-        print(f"reproduces the stored fitness {r['stored_fitness']:.1f}")
-    else:
-        print(
-            f"does not reproduce the stored fitness {r['stored_fitness']!r} (now "
-            f"{r['fitness']!r}){r['version_note'] or ': the run files or the code changed'}"
-        )
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -235,11 +210,3 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--video", action="store_true", help="write the winner's video best.mp4")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_evolve)
-
-    s = sub.add_parser(
-        "replay",
-        help="re-run a run's winner in its world and print its metrics",
-        description="Re-run the winner of an evolution run with the movers it was scored with.",
-    )
-    s.add_argument("run", help="run folder")
-    s.set_defaults(func=cmd_replay)

@@ -1,9 +1,8 @@
-"""``neatnc experiment`` (a sweep of the paper's grid) and ``neatnc report``."""
+"""``neatnc experiment``: a sweep of the paper's grid (algorithms x mazes x seeds), resumable."""
 
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 from pathlib import Path
 
@@ -13,7 +12,6 @@ from neatnc_mj.cli.args import (
     add_sensing_args,
     add_tensorboard_arg,
     add_trust_arg,
-    check_out_file,
 )
 
 
@@ -26,10 +24,6 @@ def _hms(seconds: float | None) -> str:
         return "?"
     s = int(round(seconds))
     return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"
-
-
-def _interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
 
 
 def cmd_experiment(args: argparse.Namespace) -> None:
@@ -82,8 +76,8 @@ def cmd_experiment(args: argparse.Namespace) -> None:
         args.motion,
         args.perturb,
     )
-    # `kill` (SIGTERM) stops a sweep like Ctrl-C: rows so far stay, its time is logged.
-    previous = signal.signal(signal.SIGTERM, _interrupt)
+    # `kill` (SIGTERM) stops a sweep like Ctrl-C (core.signals, under cli.main): rows so far
+    # stay, its time is logged
     try:
         from neatnc_mj.world.mazegen import set_names
 
@@ -106,7 +100,6 @@ def cmd_experiment(args: argparse.Namespace) -> None:
             on_progress=on_progress,
         )
     finally:
-        signal.signal(signal.SIGTERM, previous)
         for bar in bars:
             bar.close()
     print(
@@ -119,29 +112,6 @@ def cmd_experiment(args: argparse.Namespace) -> None:
             f"{prog.failed} run(s) failed (reasons in {out}/failed/): fix the cause and run the "
             "same command again; finished runs are kept"
         )
-
-
-def cmd_report(args: argparse.Namespace) -> None:
-    from neatnc_mj.studies.report import ReportError, best_runs, load_rows, write_report
-
-    root = Path(args.results)
-    out = check_out_file(args.out, (".md",), "--out") if args.out else root / "report.md"
-    videos: dict[str, Path] = {}
-    if args.videos:
-        from neatnc_mj.cli.render import render_run
-
-        if not root.is_dir():
-            raise ReportError(f"{root} is not a folder: give the --out folder of an experiment")
-        for row in best_runs(load_rows(root)):
-            video = out.parent / "videos" / f"{row['key']}.mp4"
-            if not video.is_file():
-                video.parent.mkdir(parents=True, exist_ok=True)
-                print(f"rendering {video} (best {row['algo']} run on {row['maze']})")
-                # one run that re-simulates a little otherwise here warns, and the rest go on
-                render_run(root / row["run"], video, progress=not args.quiet, strict=False)
-            videos[row["key"]] = video
-    path = write_report(root, out, videos)
-    print(f"wrote {path}")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -187,20 +157,3 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--retries", type=int, default=2, help="retries of a run whose worker dies (2)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_experiment)
-
-    s = sub.add_parser(
-        "report",
-        help="write the Markdown report of a sweep (table, p-values, CD diagrams, plots)",
-        description="Write RESULTS/report.md: the paper's table beside ours, Kruskal-Wallis, "
-        "chi-square and Dunn tests, critical-difference diagrams and convergence plots (PNG).",
-    )
-    s.add_argument("results", help="results folder of `neatnc experiment`")
-    s.add_argument("--out", help="report file (default: RESULTS/report.md)")
-    s.add_argument(
-        "--videos",
-        action="store_true",
-        help="render the winner of the best run of every algorithm and maze to videos/ beside "
-        "the report, and link them",
-    )
-    s.add_argument("--quiet", action="store_true", help="no progress bars")
-    s.set_defaults(func=cmd_report)

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from neatnc_mj.core import moved
-from neatnc_mj.core.errors import NeatncError
+from neatnc_mj.core.errors import NeatncError, UserError
 
 
 def _default_mode() -> int:
@@ -99,6 +99,34 @@ def new_run_folder(out: Path) -> str | None:
         )
     out.mkdir(parents=True, exist_ok=True)
     return None
+
+
+TMP_EXTRA = 24
+"""What an atomic write adds to a name for its temporary file (``.NAME.XXXXXXXX.tmp.mp4``);
+names are held to 255 bytes, the limit of Linux's file systems."""
+
+
+def check_out_file(path: str | Path, suffixes: tuple[str, ...], flag: str) -> Path:
+    """``path`` if a file can be written there, else a one-line ``UserError`` that says why:
+    the wrong suffix, a folder, a symbolic link, under a regular file, or a name too long for
+    the file system (the atomic write's temporary name included). Missing folders are fine:
+    writes create them."""
+    p = Path(path)
+    if p.suffix.lower() not in suffixes:
+        raise UserError(f"{flag} {p}: give a path ending in {' or '.join(suffixes)}")
+    parts = [part for part in p.parts if part != "/"]
+    if any(len(part.encode()) + TMP_EXTRA > 255 for part in parts) or len(str(p)) > 4000:
+        raise UserError(f"{flag} {str(p)[:60]}...: a name too long for the file system")
+    if p.is_symlink():
+        raise UserError(f"{flag} {p}: is a symbolic link; give the path of a file itself")
+    if p.is_dir():
+        raise UserError(f"{flag} {p}: is a folder; give a file path ending in {suffixes[0]}")
+    for up in p.parents:
+        if up.exists() or up.is_symlink():
+            if not up.is_dir():
+                raise UserError(f"{flag} {p}: {up} is a file, not a folder")
+            break
+    return p
 
 
 class FolderBusy(NeatncError):

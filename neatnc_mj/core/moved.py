@@ -67,7 +67,7 @@ MOVED: dict[str, tuple[str, ...]] = {
     "neatnc_mj.cli_experiment": ("neatnc_mj.cli.experiment",),
     "neatnc_mj.cli_maze": ("neatnc_mj.cli.maze",),
     "neatnc_mj.cli_ppo": ("neatnc_mj.cli.ppo",),
-    "neatnc_mj.cli_render": ("neatnc_mj.cli.render",),
+    "neatnc_mj.cli_render": ("neatnc_mj.cli.render", "neatnc_mj.studies.renderrun"),
     "neatnc_mj.cli_robustness": ("neatnc_mj.cli.robustness",),
     "neatnc_mj.cli_view": ("neatnc_mj.cli.view",),
 }

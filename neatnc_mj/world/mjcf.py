@@ -10,6 +10,7 @@ Collision bits: floor conaffinity 1 (wheels, caster); walls and movers contype 2
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -142,6 +143,17 @@ def world_xml(maze: Maze, **kwargs: float | bool) -> str:
     spec = build_spec(maze, **kwargs)
     spec.compile()
     return spec.to_xml()
+
+
+def write_world(maze: str | Path, out: str | Path) -> Maze:
+    """Write the MJCF world of ``maze`` (a name, a generated maze's name or a maze file) to
+    ``out``, atomically; the maze."""
+    from neatnc_mj.core.io import write_atomic
+    from neatnc_mj.world.mazegen import resolve_maze
+
+    m = resolve_maze(maze)
+    write_atomic(out, world_xml(m))
+    return m
 
 
 XML_TOLERANCE = 1e-5
