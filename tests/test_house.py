@@ -10,11 +10,10 @@ import ast
 from pathlib import Path
 
 import neatnc_mj
+from neatnc_mj import FLOORS  # the floors, lowest first: the package states them, this holds them
 
 ROOT = Path(neatnc_mj.__file__).parent
 
-FLOORS = ("core", "world", "physics", "task", "viz", "envs", "runs", "algos", "studies", "cli")
-"""The floors, lowest first: a module may import its own floor and the ones below it."""
 MAX_LINES = 600
 """No module is longer than this."""
 RUN_FILES = (

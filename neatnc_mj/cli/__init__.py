@@ -1,2 +1,1 @@
-"""The ``neatnc`` command: one module per command, each parsing its options and calling the
-library."""
+"""The ``neatnc`` command: one module per command that parses, calls the library once, prints."""

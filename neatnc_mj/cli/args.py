@@ -1,5 +1,7 @@
-"""What every ``neatnc`` command shares: the common options (and, from the library, the
-user-error class and the output-path check the commands name here).
+"""What every ``neatnc`` command shares: the common options.
+
+It also names, from the library, the user-error class and the output-path check
+(``core.errors.UserError``, ``core.io.check_out_file``) that the commands use.
 
 The command modules (``cli/*.py``) and ``cli/main.py`` (the parser and ``main``) import this
 module; it imports none of them, so the command line has no import circle.

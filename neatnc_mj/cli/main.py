@@ -1,5 +1,7 @@
-"""The ``neatnc`` command: its parser (one module of ``cli/`` per command) and ``main``, which
-prints any ``NeatncError`` as one line (exit status 2)."""
+"""The ``neatnc`` command's parser and ``main``: any ``NeatncError`` is one line, exit status 2.
+
+Each command is a module of ``cli/`` (its ``register`` adds its parser).
+"""
 
 from __future__ import annotations
 

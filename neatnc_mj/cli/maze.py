@@ -1,4 +1,8 @@
-"""``neatnc maze generate``: a seeded maze in the paper's style, as a maze file and a picture."""
+"""``neatnc maze``: mazes beyond the paper's, generated (seeded) or imported, as maze files.
+
+``maze generate`` writes a seeded maze in the paper's style, ``maze import`` a DeepMind Lab text
+maze; each optionally with a picture.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,7 @@
-"""``neatnc render``: the MP4 of a run's winner and a PNG map of its path (and its population's),
-drawn by ``neatnc_mj.studies.renderrun``."""
+"""``neatnc render``: the MP4 of a run's winner and a PNG map of its path.
+
+Drawn by ``neatnc_mj.studies.renderrun.render_run``.
+"""
 
 from __future__ import annotations
 

@@ -1,1 +1,1 @@
-"""The ground floor: the project's error base, atomic and signed files, Ray's setup, TensorBoard."""
+"""The ground floor: the error base, atomic and signed files, signals, Ray's setup, TensorBoard."""

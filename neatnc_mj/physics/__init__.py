@@ -1,2 +1,1 @@
-"""Robots stepped through a maze in MuJoCo: the simulator, its compiled kernels, perturbations and
-the sensing models."""
+"""Robots stepped through a maze in MuJoCo: the simulator, its kernels, perturbations, sensing."""

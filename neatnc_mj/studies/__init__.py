@@ -1,2 +1,1 @@
-"""What is measured with trained controllers: evaluation, sweeps, robustness, reports,
-statistics."""
+"""Trained controllers measured: evaluation, sweeps, robustness, videos, reports, statistics."""

@@ -1,5 +1,7 @@
-"""Videos and maps of runs: a finished run's winner as an MP4 and a PNG map of its path (and its
-population's), and the best run of every algorithm and maze of a sweep for its report.
+"""Videos and maps of runs: a finished run's winner drawn, and a sweep's best runs for its report.
+
+``render_run`` writes the winner's MP4 and a PNG map of its path (and its population's);
+``report`` writes a sweep's report with the video of the best run of every algorithm and maze.
 
 The winner is re-simulated with the movers it was scored with, recording its trace; the video is
 drawn from that trace only after its fitness is checked against the stored one, so the video is

@@ -1,2 +1,1 @@
-"""What a maze and a robot are: mazes as data, generators and importers, the MuJoCo world, the
-robot, the geodesic field."""
+"""What a maze and a robot are: mazes as data, made or imported, the MuJoCo world, the robot."""

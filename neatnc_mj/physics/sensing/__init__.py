@@ -1,2 +1,1 @@
-"""What the robot senses: the navigation cells, the border-cell models, exact occupancy and
-MuJoCo's rays."""
+"""What the robot senses: navigation cells, border-cell models, exact occupancy, MuJoCo's rays."""
