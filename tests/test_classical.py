@@ -94,7 +94,7 @@ def test_a_classical_sweep_reports_evaluates_and_renders(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     from neatnc_mj.algos import load_run
-    from neatnc_mj.cli.render import winner_trace
+    from neatnc_mj.studies.traces import winner_trace
 
     out = tmp_path / "grid"
     argv = ["experiment", "--algos", "wall-follower,bug2", "--mazes", "dynamic"]

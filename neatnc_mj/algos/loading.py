@@ -29,9 +29,6 @@ def controller_info(algo: str, cells: str | None = None) -> RunInfo:
     from neatnc_mj.world.robot import RADAR_RANGE
 
     a = registry.get(algo, registry.families(trains=False), "classical controller")
-    try:
-        cells = check_sensing(cells or DEFAULT_CELLS, RADAR_RANGE)
-    except ValueError as e:
-        raise RunFolderError(str(e)) from None
+    cells = check_sensing(cells or DEFAULT_CELLS, RADAR_RANGE)  # a SensingError names the part
     spec = {"algo": a.name, "cells": cells, "radar_range": RADAR_RANGE}
     return RunInfo(None, spec, None, {})

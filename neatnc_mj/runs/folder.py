@@ -149,7 +149,7 @@ class RunFolder:
         line) if it cannot be used: a file, a dangling link, a folder with files, or one that
         another process is writing (checked under the lock, so two runs started together into
         one folder cannot both go on)."""
-        from neatnc_mj.core.io import FolderBusy, folder_lock
+        from neatnc_mj.core.io import folder_lock
 
         out = self.path
         if out.is_symlink() and not out.exists():
@@ -162,16 +162,13 @@ class RunFolder:
             out.mkdir(parents=True, exist_ok=True)
         except OSError as e:
             raise error(f"cannot make run folder {out}: {e.strerror or e}") from None
-        try:
-            with folder_lock(out, f"{out} is being written by another run: choose another --out"):
-                if any(out.iterdir()):
-                    raise error(
-                        f"{out} already holds files (another run?): resume it with --resume "
-                        f"{out}, or choose an empty --out"
-                    )
-                yield
-        except FolderBusy as e:
-            raise error(str(e)) from None
+        with folder_lock(out, f"{out} is being written by another run: choose another --out"):
+            if any(out.iterdir()):
+                raise error(
+                    f"{out} already holds files (another run?): resume it with --resume "
+                    f"{out}, or choose an empty --out"
+                )
+            yield
 
     @contextlib.contextmanager
     def lock(self, busy: str) -> Iterator[None]:

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from neatnc_mj.algos.driver import Driver, Player, Replayed, perturbed, sensing_budget
-from neatnc_mj.runs.folder import RunFolder, RunFolderError, RunInfo, maze_of, require
+from neatnc_mj.runs.folder import RunFolder, RunInfo, maze_of, require
 from neatnc_mj.task.options import sim_options
 
 
@@ -38,7 +38,6 @@ class NeatDriver(Driver):
     has_population = True
 
     def load(self, folder: Path, spec: dict[str, Any]) -> RunInfo:
-        from neatnc_mj.algos.neat.config import EvolveError
         from neatnc_mj.algos.neat.replay import load_winner
 
         require(
@@ -46,10 +45,7 @@ class NeatDriver(Driver):
             (RunFolder.MAZE, RunFolder.CONFIG, RunFolder.WINNER_JSON, RunFolder.STATS),
             "run",
         )
-        try:
-            winner = load_winner(folder)
-        except EvolveError as e:
-            raise RunFolderError(str(e)) from None
+        winner = load_winner(folder)
         maze = maze_of(folder)
         if "mazes" in winner:  # a multi-maze run: its first maze is the one a single view shows
             maze = winner["mazes"][0]

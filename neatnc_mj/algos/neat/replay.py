@@ -25,14 +25,11 @@ def _count(x: Any) -> bool:
 def load_winner(run: str | Path) -> dict[str, Any]:
     """A finished run's winner without unpickling anything: its network from ``winner.json``,
     its fitness and generation, and the mover phases it was scored with (``stats.json``)."""
-    from neatnc_mj.algos.neat.netjson import NetJSONError, load_net
+    from neatnc_mj.algos.neat.netjson import load_net
 
     out = Path(run)
     spec, maze = _read_run(out)
-    try:
-        net, meta = load_net(RunFolder(out).winner_json)
-    except NetJSONError as e:
-        raise EvolveError(str(e)) from None
+    net, meta = load_net(RunFolder(out).winner_json)
     gen, fit = meta.get("generation"), meta.get("fitness")
     if not _count(gen) or isinstance(fit, bool) or not isinstance(fit, (int, float)):
         raise EvolveError(
