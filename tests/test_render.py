@@ -413,3 +413,88 @@ def test_rendering_in_a_fork_after_opengl_works(tmp_path: Path) -> None:
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.split()[-1] == "same"
+
+
+def _three_rendering_envs() -> list:
+    """A ``MazeEnv``, a Gymnasium ``MazeVectorEnv`` and an SB3 ``MazeVecEnv`` (2 robots each)
+    in the maze with movers, reset and stepped a little."""
+    from neatnc_mj.envs import MazeEnv
+    from neatnc_mj.envs.vec_env import MazeVecEnv
+    from neatnc_mj.envs.vector import MazeVectorEnv
+
+    size = {"render_mode": "rgb_array", "width": 64, "height": 48}
+    env, vector, vec = (
+        MazeEnv("dynamic", **size),
+        MazeVectorEnv(2, "dynamic", **size),
+        MazeVecEnv("dynamic", 2, **size),
+    )
+    env.reset(seed=3)
+    vector.reset(seed=3)
+    vec.seed(3)
+    vec.reset()
+    return [env, vector, vec]
+
+
+def _step(env, a: np.ndarray) -> np.ndarray:  # noqa: ANN001
+    """The observation after action ``a`` (for a vector env: every robot's)."""
+    if hasattr(env, "num_envs"):
+        return env.step(np.tile(a, (env.num_envs, 1)))[0]
+    return env.step(a)[0]
+
+
+@pytest.mark.parametrize("copy_by", ["pickle", "deepcopy"])
+def test_an_env_that_has_rendered_pickles_and_copies(copy_by: str) -> None:
+    """The renderer is no part of an env's state: after a frame, a pickle or a deep copy of
+    each env works, goes on step for step as the env does, and draws its own same frames."""
+    import copy
+
+    a = np.array([0.3, 0.8], dtype=np.float32)
+    for env in _three_rendering_envs():
+        _step(env, a)
+        env.render()
+        twin = pickle.loads(pickle.dumps(env)) if copy_by == "pickle" else copy.deepcopy(env)
+        for _ in range(3):
+            np.testing.assert_array_equal(_step(twin, a), _step(env, a))
+        np.testing.assert_array_equal(twin.render(), env.render())
+        twin.close()
+        env.render()  # the original's renderer is still its own
+        env.close()
+
+
+FORKED_ENV_SCRIPT = """
+import multiprocessing as mp
+import numpy as np
+from neatnc_mj.envs import MazeEnv
+from neatnc_mj.envs.vector import MazeVectorEnv
+
+def draw(env, q):
+    q.put(np.asarray(env.render()).tobytes())
+
+if __name__ == "__main__":
+    size = {"render_mode": "rgb_array", "width": 64, "height": 48}
+    envs = [MazeEnv("dynamic", **size), MazeVectorEnv(2, "dynamic", **size)]
+    for env in envs:
+        env.reset(seed=3)
+    want = [np.asarray(env.render()).tobytes() for env in envs]  # OpenGL set up here, then fork
+    ctx, got = mp.get_context("fork"), []
+    for env in envs:
+        q = ctx.Queue()
+        p = ctx.Process(target=draw, args=(env, q))
+        p.start()
+        got.append(q.get(timeout=60))
+        p.join(30)
+    print("same" if got == want else "different")
+"""
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="fork start method: Linux")
+def test_an_env_rendered_before_a_fork_renders_in_the_child(tmp_path: Path) -> None:
+    """An env draws a frame, then the process forks with it: the child's frame of the same env
+    is drawn by a renderer of the child's own (the parent's would hang in EGL) and equals the
+    parent's. (``MazeVecEnv`` draws through the same ``EnvRenderer``; SB3 and torch would double
+    this test's time.)"""
+    script = tmp_path / "forked_env.py"
+    script.write_text(FORKED_ENV_SCRIPT)
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split()[-1] == "same"

@@ -12,6 +12,7 @@ from gymnasium import spaces
 from neatnc_mj import cells as cells_mod
 from neatnc_mj import fitness as fit
 from neatnc_mj.border import DEFAULT_CELLS
+from neatnc_mj.envs.rendering import EnvRenderer
 from neatnc_mj.maze import Maze, draw_phases
 from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.perturb import episode_seed
@@ -77,8 +78,7 @@ class MazeEnv(gym.Env):
         self.maze = maze if isinstance(maze, Maze) else resolve_maze(maze)
         self.observation = observation
         self.render_mode = render_mode
-        self._render_opts = {"width": width, "height": height, "camera": camera}
-        self._renderer = None
+        self._render = EnvRenderer(width, height, camera)
         # what the simulator measures: the observation, or more (cells for a video's panel)
         sense = (observation,) if sense is None else tuple(sense)
         if observation not in sense:
@@ -120,9 +120,7 @@ class MazeEnv(gym.Env):
         self._distance = fit.distance_for(maze, self.fitness)
         self._state = None
         self._live = None
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self._render.close()
 
     @property
     def state(self) -> State:
@@ -196,19 +194,11 @@ class MazeEnv(gym.Env):
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
             return None
-        from neatnc_mj.renderproc import make_renderer
-
-        if self._renderer is None:
-            w, h = self._render_opts["width"], self._render_opts["height"]
-            self._renderer = make_renderer(self.maze, width=w, height=h)
         s = self.state
-        self._renderer.set_pose(s.pose[0], s.movers)
-        return self._renderer.render(camera=self._render_opts["camera"])
+        return self._render.frame(self.maze, s.pose[0], s.movers)
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self._render.close()
         self.sim.close()
 
 

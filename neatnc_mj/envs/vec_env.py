@@ -21,6 +21,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.envs.batch import ACTION_SPACE, RobotBatch, observation_space
 from neatnc_mj.envs.registration import MAX_EPISODE_STEPS
+from neatnc_mj.envs.rendering import EnvRenderer
 from neatnc_mj.maze import Maze
 from neatnc_mj.robot import RADAR_RANGE
 
@@ -51,8 +52,7 @@ class MazeVecEnv(VecEnv):
         self.maze, self.observation = self.batch.maze, observation
         self.max_episode_steps = max_episode_steps
         self.sim = self.batch.sim
-        self._render_opts = {"width": width, "height": height, "camera": camera}
-        self._renderer: Any = None
+        self._render = EnvRenderer(width, height, camera)
         self.render_mode = render_mode  # VecEnv.__init__ reads it through get_attr
         super().__init__(n_envs, observation_space(observation), ACTION_SPACE)
         self._actions: np.ndarray | None = None
@@ -102,22 +102,11 @@ class MazeVecEnv(VecEnv):
             return [None for _ in range(self.num_envs)]
         if self.batch.state is None:
             raise RuntimeError("call reset() before render()")
-        from neatnc_mj.renderproc import make_renderer
-
-        if self._renderer is None:
-            o = self._render_opts
-            self._renderer = make_renderer(self.maze, width=o["width"], height=o["height"])
-        s, frames = self.batch.state, []
-        for i in range(self.num_envs):
-            movers = s.movers[i] if s.movers.ndim == 3 else s.movers
-            self._renderer.set_pose(s.pose[i], movers)
-            frames.append(self._renderer.render(camera=self._render_opts["camera"]))
-        return frames
+        s = self.batch.state
+        return self._render.frames(self.maze, s.pose, s.movers)
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self._render.close()
         self.batch.close()
 
     # SB3's VecEnv interface over attributes: one object holds every env.

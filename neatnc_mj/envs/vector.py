@@ -24,6 +24,7 @@ from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.envs.batch import ACTION_SPACE, BatchStep, RobotBatch, observation_space
 from neatnc_mj.envs.maze_env import step_info
 from neatnc_mj.envs.registration import MAX_EPISODE_STEPS
+from neatnc_mj.envs.rendering import EnvRenderer
 from neatnc_mj.maze import Maze
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Live, State
@@ -81,8 +82,7 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         self.maze = self.batch.maze
         self.num_envs = num_envs
         self.render_mode = render_mode
-        self._render_opts = {"width": width, "height": height, "camera": camera}
-        self._renderer: Any = None
+        self._render = EnvRenderer(width, height, camera)
         self.single_observation_space = observation_space(observation)
         self.single_action_space = ACTION_SPACE
         self.observation_space = batch_space(self.single_observation_space, num_envs)
@@ -171,20 +171,9 @@ class MazeVectorEnv(gym.vector.VectorEnv):
         """One frame per env (``render_mode="rgb_array"``)."""
         if self.render_mode != "rgb_array":
             return None
-        from neatnc_mj.renderproc import make_renderer
-
-        if self._renderer is None:
-            w, h = self._render_opts["width"], self._render_opts["height"]
-            self._renderer = make_renderer(self.maze, width=w, height=h)
         s = self.batch.state
-        frames = []
-        for i in range(self.num_envs):
-            self._renderer.set_pose(s.pose[i], s.movers[i] if s.movers.ndim == 3 else s.movers)
-            frames.append(self._renderer.render(camera=self._render_opts["camera"]))
-        return tuple(frames)
+        return tuple(self._render.frames(self.maze, s.pose, s.movers))
 
     def close_extras(self, **kwargs: Any) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self._render.close()
         self.batch.close()
