@@ -41,6 +41,20 @@ def test_maze_file_env(tmp_path) -> None:  # noqa: ANN001
     env.close()
 
 
+def test_the_any_maze_id_asks_for_its_maze() -> None:
+    """``NeatNC/Maze-v0`` has no maze of its own: without ``maze=`` it says what to pass
+    (single env, its vector env and a sync vector of single envs alike), never a silent SMaze."""
+    for make in (
+        lambda: gym.make("NeatNC/Maze-v0"),
+        lambda: gym.make_vec("NeatNC/Maze-v0", 2),
+        lambda: gym.make_vec("NeatNC/Maze-v0", 2, vectorization_mode="sync"),
+    ):
+        with pytest.raises(ValueError, match=r"NeatNC/Maze-v0 needs maze=: a paper maze \(smaze"):
+            make()
+    assert gym.make("NeatNC/Maze-v0", maze="zigzag").unwrapped.maze.name == "zigzag"
+    assert MazeEnv().maze.name == "smaze"  # the class itself keeps its default
+
+
 def rollout(env: gym.Env, actions: np.ndarray, seed: int) -> tuple[list, list, list]:
     obs, info = env.reset(seed=seed)
     out_obs, rewards, infos = [obs], [], [info]

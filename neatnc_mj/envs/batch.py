@@ -18,8 +18,8 @@ from gymnasium import spaces
 from neatnc_mj import fitness as fit
 from neatnc_mj.border import DEFAULT_CELLS
 from neatnc_mj.envs.maze_env import cells_space
+from neatnc_mj.envs.registration import env_maze
 from neatnc_mj.maze import Maze, draw_phases
-from neatnc_mj.mazegen import resolve_maze
 from neatnc_mj.perturb import episode_seed
 from neatnc_mj.robot import RADAR_RANGE
 from neatnc_mj.sim import Live, Simulator, State
@@ -64,7 +64,7 @@ class RobotBatch:
 
     def __init__(
         self,
-        maze: str | Maze,
+        maze: str | Maze | None,
         n: int,
         observation: str = "radar",
         max_episode_steps: int = fit.EPISODE_STEPS,
@@ -79,7 +79,7 @@ class RobotBatch:
             raise ValueError(f"the number of envs must be >= 1, got {n}")
         if max_episode_steps < 1:
             raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps}")
-        self.maze = maze if isinstance(maze, Maze) else resolve_maze(maze)
+        self.maze = env_maze(maze)
         self.n = n
         self.observation = observation
         self.max_episode_steps = max_episode_steps

@@ -12,6 +12,7 @@ from gymnasium import spaces
 from neatnc_mj import cells as cells_mod
 from neatnc_mj import fitness as fit
 from neatnc_mj.border import DEFAULT_CELLS
+from neatnc_mj.envs.registration import env_maze
 from neatnc_mj.envs.rendering import EnvRenderer
 from neatnc_mj.maze import Maze, draw_phases
 from neatnc_mj.mazegen import resolve_maze
@@ -59,7 +60,7 @@ class MazeEnv(gym.Env):
 
     def __init__(
         self,
-        maze: str | Maze = "smaze",
+        maze: str | Maze | None = "smaze",
         observation: str = "radar",
         render_mode: str | None = None,
         width: int = 640,
@@ -75,7 +76,7 @@ class MazeEnv(gym.Env):
             raise ValueError(f"observation must be 'radar' or 'cells', got {observation!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.maze = maze if isinstance(maze, Maze) else resolve_maze(maze)
+        self.maze = env_maze(maze)
         self.observation = observation
         self.render_mode = render_mode
         self._render = EnvRenderer(width, height, camera)

@@ -49,7 +49,7 @@ class MazeVectorEnv(gym.vector.VectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        maze: str | Maze = "smaze",
+        maze: str | Maze | None = "smaze",
         observation: str = "radar",
         max_episode_steps: int = MAX_EPISODE_STEPS,
         render_mode: str | None = None,
