@@ -47,3 +47,40 @@ def test_recurrent_ppo_trains_on_the_sb3_vec_env() -> None:
     action, state = model.predict(obs, state=None, episode_start=np.ones(4, dtype=bool))
     assert action.shape == (4, 2) and state is not None
     venv.close()
+
+
+def test_sb3_evaluation_counts_the_vec_envs_episodes_as_a_monitor_would() -> None:
+    """``evaluate_policy`` and ``EvalCallback`` see ``MazeVecEnv``'s own ``info["episode"]`` as a
+    ``Monitor``'s: no warning, and the episodes a ``Monitor``-wrapped ``DummyVecEnv`` of
+    ``MazeEnv``s gives (same seeds, same policy)."""
+    import warnings
+
+    from gymnasium.wrappers import TimeLimit
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import EvalCallback
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from neatnc_mj.envs import MazeEnv
+    from neatnc_mj.envs.vec_env import MazeVecEnv
+
+    steps = 40  # short episodes: the policy is untrained
+    venv = MazeVecEnv("dynamic", 2, max_episode_steps=steps)
+    singles = DummyVecEnv([lambda: Monitor(TimeLimit(MazeEnv("dynamic"), steps))] * 2)
+    model = PPO("MlpPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        evaluating = MazeVecEnv("dynamic", 2, max_episode_steps=steps)
+        model.learn(64, callback=EvalCallback(evaluating, n_eval_episodes=2, eval_freq=32))
+        results = []
+        for env in (venv, singles):
+            env.seed(5)
+            results.append(
+                evaluate_policy(model, env, n_eval_episodes=4, return_episode_rewards=True)
+            )
+    (r_vec, l_vec), (r_one, l_one) = results
+    assert l_vec == l_one and len(l_vec) == 4
+    assert r_vec == pytest.approx(r_one, abs=1e-6)  # Monitor rounds to 6 decimals
+    assert venv.env_is_wrapped(Monitor) == [True, True]
+    assert venv.env_is_wrapped(TimeLimit) == [False, False]

@@ -2,7 +2,8 @@
 
 ``MazeVecEnv(maze, n)`` is the vectorised form of ``n`` ``MazeEnv`` under a 1,000-step
 ``TimeLimit``: each robot has its own episode and mover phases, and is reset on its own when its
-episode ends (SB3's auto-reset: the last observation goes to ``info["terminal_observation"]``).
+episode ends (SB3's auto-reset: the last observation goes to ``info["terminal_observation"]``,
+the episode's return, length and time to ``info["episode"]``, as SB3's ``Monitor`` gives them).
 All robots step in one ``mujoco.rollout`` call with one pass of sensing and fitness
 (``RobotBatch``, shared with Gymnasium's ``MazeVectorEnv``), so the per-step cost of Python and
 numpy is shared instead of paid per env. Env ``i`` seeded with
@@ -16,6 +17,7 @@ import time
 from typing import Any
 
 import numpy as np
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from neatnc_mj.border import DEFAULT_CELLS
@@ -127,4 +129,7 @@ class MazeVecEnv(VecEnv):
         raise AttributeError(f"MazeVecEnv has no per-env method {method_name!r}")
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
-        return [False for _ in self._indices(indices)]
+        """True for SB3's ``Monitor`` alone: each robot's ended episode is in its ``info`` as
+        ``Monitor`` puts it (``"episode"``: ``r``, ``l``, ``t``), so ``evaluate_policy`` and
+        ``EvalCallback`` count those episodes and do not warn of a missing ``Monitor``."""
+        return [wrapper_class is Monitor for _ in self._indices(indices)]
