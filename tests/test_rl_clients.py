@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -84,3 +87,36 @@ def test_sb3_evaluation_counts_the_vec_envs_episodes_as_a_monitor_would() -> Non
     assert r_vec == pytest.approx(r_one, abs=1e-6)  # Monitor rounds to 6 decimals
     assert venv.env_is_wrapped(Monitor) == [True, True]
     assert venv.env_is_wrapped(TimeLimit) == [False, False]
+
+
+def test_the_rl_zoo3_helpers_are_part_of_the_package(capsys: pytest.CaptureFixture) -> None:
+    """``neatnc_mj.zoo`` ships the hyperparameters (package data, one entry per paper id) and
+    adds them to PPO's ``train`` unless given others; rl-zoo3's ``logs/`` is git-ignored."""
+    import neatnc_mj
+    from neatnc_mj.envs import ENV_IDS
+    from neatnc_mj.zoo import HYPERPARAMS, main, zoo_args
+
+    assert HYPERPARAMS.is_file() and HYPERPARAMS.parent.parent == Path(neatnc_mj.__file__).parent
+    conf = ["--conf-file", str(HYPERPARAMS)]
+    train = ["--algo", "ppo", "--env", "NeatNC/SMaze-v0"]
+    assert zoo_args("train", train) == [*train, *conf]
+    assert zoo_args("train", ["--env", "NeatNC/SMaze-v0"])[-2:] == conf  # ppo: rl-zoo3's default
+    assert zoo_args("train", [*train, "-conf", "mine.yml"]) == [*train, "-conf", "mine.yml"]
+    assert zoo_args("train", ["--algo=sac"]) == ["--algo=sac"]  # the shipped file is PPO's
+    assert zoo_args("enjoy", train) == train
+    with pytest.raises(ValueError, match="unknown rl-zoo3 tool 'plot'"):
+        zoo_args("plot", [])
+    assert main(["hyperparams"]) == 0 and capsys.readouterr().out.strip() == str(HYPERPARAMS)
+    assert main([]) == 2 and main(["plot"]) == 2
+    assert "/logs/" in (Path(__file__).resolve().parent.parent / ".gitignore").read_text().split()
+    yaml = pytest.importorskip("yaml")
+    table = yaml.safe_load(HYPERPARAMS.read_text())
+    assert set(table) == set(ENV_IDS) and table["NeatNC/SMaze-v0"]["gamma"] == 1.0
+
+
+def test_the_zoo_says_when_rl_zoo3_is_missing(monkeypatch, capsys) -> None:  # noqa: ANN001
+    from neatnc_mj.zoo import main
+
+    monkeypatch.setitem(sys.modules, "rl_zoo3", None)  # importing it raises ImportError
+    assert main(["train", "--env", "NeatNC/SMaze-v0"]) == 2
+    assert "rl-zoo3 is not installed" in capsys.readouterr().err

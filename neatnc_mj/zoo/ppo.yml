@@ -1,6 +1,6 @@
-# rl-zoo3 hyperparameters for the neatnc-mj ids (the paper's PPO settings, 8 envs a rollout):
-#   python -m rl_zoo3.train --algo ppo --env NeatNC/SMaze-v0 --gym-packages neatnc_mj \
-#     --conf-file docs/rl/rl_zoo3_ppo.yml --env-kwargs observation:"'cells'"
+# rl-zoo3 hyperparameters for the neatnc-mj ids: the paper's PPO settings, 8 envs a rollout.
+# `python -m neatnc_mj.zoo train --algo ppo ...` uses this file unless given --conf-file;
+# `python -m neatnc_mj.zoo hyperparams` prints its path, for rl_zoo3's own --conf-file.
 NeatNC/SMaze-v0: &paper
   n_envs: 8
   n_timesteps: !!float 5e5
