@@ -16,12 +16,12 @@ import numpy as np
 from gymnasium import spaces
 
 from neatnc_mj.envs.maze_env import cells_space
+from neatnc_mj.envs.registration import env_maze
 from neatnc_mj.physics.perturb import episode_seed
 from neatnc_mj.physics.sensing.border import DEFAULT_CELLS
 from neatnc_mj.physics.simulator import Live, Simulator, State
 from neatnc_mj.task import fitness as fit
 from neatnc_mj.world.maze import Maze, draw_phases
-from neatnc_mj.world.mazegen import resolve_maze
 from neatnc_mj.world.robot import RADAR_RANGE
 
 
@@ -64,7 +64,7 @@ class RobotBatch:
 
     def __init__(
         self,
-        maze: str | Maze,
+        maze: str | Maze | None,
         n: int,
         observation: str = "radar",
         max_episode_steps: int = fit.EPISODE_STEPS,
@@ -79,7 +79,7 @@ class RobotBatch:
             raise ValueError(f"the number of envs must be >= 1, got {n}")
         if max_episode_steps < 1:
             raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps}")
-        self.maze = maze if isinstance(maze, Maze) else resolve_maze(maze)
+        self.maze = env_maze(maze)
         self.n = n
         self.observation = observation
         self.max_episode_steps = max_episode_steps

@@ -2,7 +2,8 @@
 
 ``MazeVecEnv(maze, n)`` is the vectorised form of ``n`` ``MazeEnv`` under a 1,000-step
 ``TimeLimit``: each robot has its own episode and mover phases, and is reset on its own when its
-episode ends (SB3's auto-reset: the last observation goes to ``info["terminal_observation"]``).
+episode ends (SB3's auto-reset: the last observation goes to ``info["terminal_observation"]``,
+the episode's return, length and time to ``info["episode"]``, as SB3's ``Monitor`` gives them).
 All robots step in one ``mujoco.rollout`` call with one pass of sensing and fitness
 (``RobotBatch``, shared with Gymnasium's ``MazeVectorEnv``), so the per-step cost of Python and
 numpy is shared instead of paid per env. Env ``i`` seeded with
@@ -16,10 +17,12 @@ import time
 from typing import Any
 
 import numpy as np
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from neatnc_mj.envs.batch import ACTION_SPACE, RobotBatch, observation_space
 from neatnc_mj.envs.registration import MAX_EPISODE_STEPS
+from neatnc_mj.envs.rendering import EnvRenderer
 from neatnc_mj.physics.sensing.border import DEFAULT_CELLS
 from neatnc_mj.world.maze import Maze
 from neatnc_mj.world.robot import RADAR_RANGE
@@ -51,8 +54,7 @@ class MazeVecEnv(VecEnv):
         self.maze, self.observation = self.batch.maze, observation
         self.max_episode_steps = max_episode_steps
         self.sim = self.batch.sim
-        self._render_opts = {"width": width, "height": height, "camera": camera}
-        self._renderer: Any = None
+        self._render = EnvRenderer(width, height, camera)
         self.render_mode = render_mode  # VecEnv.__init__ reads it through get_attr
         super().__init__(n_envs, observation_space(observation), ACTION_SPACE)
         self._actions: np.ndarray | None = None
@@ -102,22 +104,11 @@ class MazeVecEnv(VecEnv):
             return [None for _ in range(self.num_envs)]
         if self.batch.state is None:
             raise RuntimeError("call reset() before render()")
-        from neatnc_mj.viz.renderproc import make_renderer
-
-        if self._renderer is None:
-            o = self._render_opts
-            self._renderer = make_renderer(self.maze, width=o["width"], height=o["height"])
-        s, frames = self.batch.state, []
-        for i in range(self.num_envs):
-            movers = s.movers[i] if s.movers.ndim == 3 else s.movers
-            self._renderer.set_pose(s.pose[i], movers)
-            frames.append(self._renderer.render(camera=self._render_opts["camera"]))
-        return frames
+        s = self.batch.state
+        return self._render.frames(self.maze, s.pose, s.movers)
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self._render.close()
         self.batch.close()
 
     # SB3's VecEnv interface over attributes: one object holds every env.
@@ -138,4 +129,7 @@ class MazeVecEnv(VecEnv):
         raise AttributeError(f"MazeVecEnv has no per-env method {method_name!r}")
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
-        return [False for _ in self._indices(indices)]
+        """True for SB3's ``Monitor`` alone: each robot's ended episode is in its ``info`` as
+        ``Monitor`` puts it (``"episode"``: ``r``, ``l``, ``t``), so ``evaluate_policy`` and
+        ``EvalCallback`` count those episodes and do not warn of a missing ``Monitor``."""
+        return [wrapper_class is Monitor for _ in self._indices(indices)]
