@@ -1,9 +1,19 @@
-"""The paper's statistical comparison of algorithms on one maze: Kruskal-Wallis on fitness and
-path length, chi-square on success, Dunn's post-hoc test and critical-difference diagrams.
+"""Statistics of the results: the paper's comparison of algorithms on one maze (Kruskal-Wallis on
+fitness and path length, chi-square on success, Dunn's post-hoc test, critical-difference
+diagrams) and comparisons over independent runs (per-run rates, exact permutation and
+Mann-Whitney tests over seeds, bootstrap intervals over runs).
 
-Every function takes the runs grouped by algorithm (``{"neat-nc": [...], "ppo": [...]}``),
-keeps the groups' order, drops NaN values and empty groups, and returns NaN where a test is
-undefined rather than raising.
+The unit of every comparison is the independent run (the seed). The paper's tests take one
+value per run (a grid row), so they are over runs already. An evaluation of a run drives many
+episodes; those episodes share the run's controller and, in a maze without movers under a
+fixed perturbation, can be copies of each other, so they are not independent trials: the
+functions below first reduce each run to its rate (``per_run_rates``) and test and bootstrap
+those. ``pooled_interval`` (episodes pooled over runs, Clopper-Pearson) is only for a figure
+labelled as pooled.
+
+Every function of the paper's tests takes the runs grouped by algorithm
+(``{"neat-nc": [...], "ppo": [...]}``), keeps the groups' order, drops NaN values and empty
+groups, and returns NaN where a test is undefined rather than raising.
 """
 
 from __future__ import annotations
@@ -197,4 +207,137 @@ def by_algo(
     return {
         a: [float(r[field]) for r in rows if r["algo"] == a and r.get(field) is not None]
         for a in algos
+    }
+
+
+# Comparisons over independent runs.
+
+EXACT_LIMIT = 200_000
+"""The most rearrangements a permutation test enumerates; above it, it samples that many."""
+
+
+def per_run_rates(successes: Sequence[int], episodes: Sequence[int] | int) -> np.ndarray:
+    """Each run's success rate: ``successes[i] / episodes[i]`` (one ``episodes`` for all)."""
+    k = np.asarray(successes, dtype=float)
+    n = np.broadcast_to(np.asarray(episodes, dtype=float), k.shape)
+    if k.ndim != 1 or np.any(n <= 0) or np.any(k < 0) or np.any(k > n):
+        raise ValueError(f"need 0 <= successes <= episodes per run, got {successes}, {episodes}")
+    return k / n
+
+
+def _diff_of_means(x: np.ndarray, y: np.ndarray, axis: int = -1) -> np.ndarray:
+    return np.mean(x, axis=axis) - np.mean(y, axis=axis)
+
+
+def _rearrangements(n: int, m: int | None = None) -> int:
+    """How many ways an independent (``m`` given) or paired permutation test rearranges."""
+    return math.comb(n + m, n) if m is not None else 2**n
+
+
+def permutation_p(a: Sequence[float], b: Sequence[float], seed: int = 0) -> float:
+    """Two-sided p-value that runs ``a`` and ``b`` (one value each, e.g. per-run rates) come
+    from one distribution: ``scipy.stats.permutation_test`` of the difference of means over
+    every split of the pooled runs into groups of their sizes (exact up to ``EXACT_LIMIT``
+    splits, sampled with ``seed`` above). With 5 runs a side the smallest possible p is
+    2/252 = 0.008; NaN when a side is empty or every value is the same."""
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if not x.size or not y.size or np.ptp(np.concatenate([x, y])) == 0:
+        return math.nan
+    exact = _rearrangements(x.size, y.size) <= EXACT_LIMIT
+    r = ss.permutation_test(
+        (x, y), _diff_of_means, permutation_type="independent", vectorized=True,
+        n_resamples=np.inf if exact else EXACT_LIMIT, rng=np.random.default_rng(seed),
+    )  # fmt: skip
+    return float(r.pvalue)
+
+
+def paired_permutation_p(a: Sequence[float], b: Sequence[float], seed: int = 0) -> float:
+    """Two-sided p-value of the mean of the paired differences ``a[i] - b[i]`` (the same run
+    under two conditions): every flip of the differences' signs (``scipy.stats.permutation_test``
+    with ``permutation_type="samples"``; exact up to ``EXACT_LIMIT``). With 5 pairs the smallest
+    possible p is 2/32 = 0.0625; NaN when every difference is 0."""
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if x.shape != y.shape or x.ndim != 1:
+        raise ValueError(f"paired runs need equal lengths, got {x.shape} and {y.shape}")
+    if not x.size or not np.any(x - y):
+        return math.nan
+    exact = _rearrangements(x.size) <= EXACT_LIMIT
+    r = ss.permutation_test(
+        (x - y,), lambda d, axis=-1: np.mean(d, axis=axis), permutation_type="samples",
+        vectorized=True, n_resamples=np.inf if exact else EXACT_LIMIT,
+        rng=np.random.default_rng(seed),
+    )  # fmt: skip
+    return float(r.pvalue)
+
+
+def mann_whitney_p(a: Sequence[float], b: Sequence[float]) -> float:
+    """Two-sided Mann-Whitney U p-value over runs (``scipy.stats.mannwhitneyu``, its default
+    method: exact without ties and for small samples, else the tie-corrected normal
+    approximation); NaN when a side is empty or every value is the same."""
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if not x.size or not y.size or np.ptp(np.concatenate([x, y])) == 0:
+        return math.nan
+    return float(ss.mannwhitneyu(x, y, alternative="two-sided").pvalue)
+
+
+def bootstrap_ci(
+    values: Sequence[float], confidence: float = 0.95, n_resamples: int = 10_000, seed: int = 0
+) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean over runs: ``scipy.stats.bootstrap``
+    resampling the runs (not their episodes) with replacement. With few runs it is narrower
+    than the truth (5 runs: a 95% interval covers less than 95%); a single run gives its own
+    value twice."""
+    x = np.asarray(values, dtype=float)
+    if not x.size:
+        return math.nan, math.nan
+    if x.size == 1 or np.ptp(x) == 0:
+        return float(x[0]), float(x[0])
+    r = ss.bootstrap(
+        (x,), np.mean, confidence_level=confidence, n_resamples=n_resamples,
+        method="percentile", rng=np.random.default_rng(seed),
+    )  # fmt: skip
+    return float(r.confidence_interval.low), float(r.confidence_interval.high)
+
+
+def bootstrap_diff_ci(
+    a: Sequence[float],
+    b: Sequence[float],
+    confidence: float = 0.95,
+    n_resamples: int = 10_000,
+    seed: int = 0,
+) -> tuple[float, float]:
+    """Percentile bootstrap interval of ``mean(a) - mean(b)``, each group's runs resampled on
+    their own (``scipy.stats.bootstrap`` with two samples)."""
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if not x.size or not y.size:
+        return math.nan, math.nan
+    if np.ptp(x) == 0 and np.ptp(y) == 0:
+        d = float(x[0] - y[0])
+        return d, d
+    r = ss.bootstrap(
+        (x, y), _diff_of_means, confidence_level=confidence, n_resamples=n_resamples,
+        method="percentile", vectorized=True, rng=np.random.default_rng(seed),
+    )  # fmt: skip
+    return float(r.confidence_interval.low), float(r.confidence_interval.high)
+
+
+def pooled_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Exact (Clopper-Pearson) interval of ``k`` successes in ``n`` episodes pooled over runs:
+    it treats the episodes as independent trials, which episodes of a few runs are not, so a
+    table shows it labelled as pooled and never compares recipes with it."""
+    ci = ss.binomtest(int(k), int(n)).proportion_ci(confidence, method="exact")
+    return float(ci.low), float(ci.high)
+
+
+def compare_runs(a: Sequence[float], b: Sequence[float], seed: int = 0) -> dict[str, float]:
+    """Runs ``a`` against runs ``b`` (independent seeds): the two means, the difference, its
+    bootstrap 95% interval over runs, and the exact permutation and Mann-Whitney p-values."""
+    lo, hi = bootstrap_diff_ci(a, b, seed=seed)
+    return {
+        "mean_a": float(np.mean(a)),
+        "mean_b": float(np.mean(b)),
+        "diff": float(np.mean(a) - np.mean(b)),
+        "diff_ci": (lo, hi),
+        "permutation_p": permutation_p(a, b, seed=seed),
+        "mann_whitney_p": mann_whitney_p(a, b),
     }

@@ -186,3 +186,119 @@ def test_cd_diagram_without_values_raises(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="no values"):
         st.cd_diagram({"a": []}, True, tmp_path / "cd.png", "empty")
     assert not (tmp_path / "cd.png").exists()
+
+
+# Comparisons over runs: against scipy and against answers worked out by hand.
+
+
+def test_per_run_rates() -> None:
+    np.testing.assert_array_equal(st.per_run_rates([18, 0, 16], 20), [0.9, 0.0, 0.8])
+    np.testing.assert_array_equal(st.per_run_rates([1, 3], [2, 4]), [0.5, 0.75])
+    with pytest.raises(ValueError, match="successes"):
+        st.per_run_rates([21], 20)
+
+
+def test_permutation_p_by_hand() -> None:
+    # [1, 2] against [3, 4]: the 6 splits of {1, 2, 3, 4} give mean(a) - mean(b) = -2, -1, 0, 0,
+    # 1, 2; the observed -2 is the lowest of 6, so two-sided p = 2 * 1/6
+    assert st.permutation_p([1, 2], [3, 4]) == pytest.approx(1 / 3, abs=1e-12)
+    # 5 runs a side, completely separated: 2 of the 252 splits are as extreme
+    assert st.permutation_p([1, 1, 1, 1, 0.9], [0, 0, 0, 0, 0.1]) == pytest.approx(2 / 252)
+    assert math.isnan(st.permutation_p([0.5, 0.5], [0.5]))
+    assert math.isnan(st.permutation_p([], [1.0]))
+
+
+def test_permutation_p_over_runs_of_the_robustness_study() -> None:
+    # docs/robustness.md, S maze at the default level, 20 episodes a run: evolved under the
+    # perturbations with 3 episodes a generation against the nominal grid winners, seeds 0-4
+    a = st.per_run_rates([18, 0, 16, 14, 16], 20)
+    b = st.per_run_rates([12, 17, 0, 0, 6], 20)
+    p = st.permutation_p(a, b)
+    # every one of the C(10, 5) = 252 splits, enumerated here
+    pooled = np.concatenate([a, b])
+    obs = a.mean() - b.mean()
+    diffs = []
+    for idx in itertools.combinations(range(10), 5):
+        mask = np.zeros(10, bool)
+        mask[list(idx)] = True
+        diffs.append(pooled[mask].mean() - pooled[~mask].mean())
+    diffs = np.array(diffs)
+    eps = 1e-12
+    by_hand = min(1.0, 2 * min(np.mean(diffs >= obs - eps), np.mean(diffs <= obs + eps)))
+    assert p == pytest.approx(by_hand, abs=1e-12)
+    assert p == pytest.approx(66 / 252, abs=1e-12)  # far from the pooled Fisher p of 7e-5
+    assert st.mann_whitney_p(a, b) == pytest.approx(ss.mannwhitneyu(a, b).pvalue)
+
+
+def test_paired_permutation_p_by_hand() -> None:
+    # differences 6, 0, 2, 2, 6 (20 episodes a run): of the 32 sign flips only all + and all -
+    # (each twice: the zero's sign) reach |sum| = 16, so p = 4/32
+    a, b = [17, 6, 14, 18, 18], [11, 6, 12, 16, 12]
+    assert st.paired_permutation_p(a, b) == pytest.approx(4 / 32, abs=1e-12)
+    assert math.isnan(st.paired_permutation_p([1, 2], [1, 2]))
+    with pytest.raises(ValueError, match="equal lengths"):
+        st.paired_permutation_p([1, 2], [1])
+
+
+def test_permutation_p_samples_above_the_exact_limit(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(st, "EXACT_LIMIT", 100)
+    rng = np.random.default_rng(1)
+    a, b = rng.random(8), rng.random(8) + 0.3  # C(16, 8) = 12,870 splits: sampled
+    p = st.permutation_p(a, b)
+    assert p == st.permutation_p(a, b)  # seeded
+    ref = ss.permutation_test(
+        (a, b), lambda x, y: x.mean() - y.mean(), n_resamples=np.inf, permutation_type="independent"
+    ).pvalue
+    assert abs(p - ref) < 0.1
+
+
+def test_mann_whitney_p_is_scipys() -> None:
+    a, b = [0.1, 0.4, 0.35, 0.8], [0.6, 0.9, 0.7, 0.95, 0.5]
+    assert st.mann_whitney_p(a, b) == ss.mannwhitneyu(a, b, alternative="two-sided").pvalue
+    # by hand, no ties: U of a counts the pairs (x in a, y in b) with x > y: 0.8 > 0.6, 0.7, 0.5
+    assert ss.mannwhitneyu(a, b).statistic == 3
+    # exact: of the C(9, 4) = 126 orderings, 1 + 1 + 2 + 3 = 7 give U <= 3 (the partitions of
+    # 0, 1, 2, 3 into at most 4 parts), so two-sided p = 14/126
+    assert st.mann_whitney_p(a, b) == pytest.approx(14 / 126)
+    assert math.isnan(st.mann_whitney_p([1.0], [1.0, 1.0]))
+
+
+def test_bootstrap_ci_resamples_runs() -> None:
+    x = [0.9, 0.0, 0.8, 0.7, 0.8]
+    lo, hi = st.bootstrap_ci(x)
+    ref = ss.bootstrap(
+        (np.array(x),), np.mean, n_resamples=10_000, method="percentile",
+        rng=np.random.default_rng(0),
+    ).confidence_interval  # fmt: skip
+    assert (lo, hi) == (ref.low, ref.high)
+    assert 0.0 <= lo < np.mean(x) < hi <= 0.9
+    assert st.bootstrap_ci([0.4]) == (0.4, 0.4)
+    assert st.bootstrap_ci([1.0, 1.0, 1.0]) == (1.0, 1.0)
+    assert all(math.isnan(v) for v in st.bootstrap_ci([]))
+
+
+def test_bootstrap_ci_of_two_values_by_hand() -> None:
+    # runs [0, 1]: a resample of 2 has mean 0 (1/4), 0.5 (1/2) or 1 (1/4), so the 95%
+    # percentile interval is [0, 1] and the 40% one (30th to 70th percentile) is [0.5, 0.5]
+    assert st.bootstrap_ci([0.0, 1.0]) == (0.0, 1.0)
+    assert st.bootstrap_ci([0.0, 1.0], confidence=0.4) == (0.5, 0.5)
+
+
+def test_bootstrap_diff_ci() -> None:
+    a, b = [0.9, 0.0, 0.8, 0.7, 0.8], [0.6, 0.85, 0.0, 0.0, 0.3]
+    lo, hi = st.bootstrap_diff_ci(a, b)
+    assert lo < np.mean(a) - np.mean(b) < hi and lo < 0 < hi
+    assert st.bootstrap_diff_ci([1, 1], [0.5]) == (0.5, 0.5)
+    c = st.compare_runs(a, b)
+    assert c["diff_ci"] == (lo, hi) and c["diff"] == pytest.approx(0.29)
+    assert c["permutation_p"] == st.permutation_p(a, b)
+
+
+def test_pooled_interval_is_clopper_pearson() -> None:
+    # k = 0: the upper bound solves (1 - p)^n = alpha / 2
+    lo, hi = st.pooled_interval(0, 10)
+    assert lo == 0 and hi == pytest.approx(1 - 0.025 ** (1 / 10))
+    lo, hi = st.pooled_interval(64, 100)
+    assert lo == pytest.approx(ss.beta.ppf(0.025, 64, 37)) and hi == pytest.approx(
+        ss.beta.ppf(0.975, 65, 36)
+    )
