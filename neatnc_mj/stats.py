@@ -18,6 +18,7 @@ groups, and returns NaN where a test is undefined rather than raising.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -234,19 +235,43 @@ def _rearrangements(n: int, m: int | None = None) -> int:
     return math.comb(n + m, n) if m is not None else 2**n
 
 
+def _exact_split_p(x: np.ndarray, y: np.ndarray) -> float:
+    """The exact two-sided p of the difference of means over every split of the pooled runs
+    (``scipy.stats.permutation_test``'s definition: twice the smaller tail, the observed split
+    counted), enumerated through each split's sum of the first group, which fixes the statistic.
+    Splits within 100 machine epsilons of the largest value count as ties: scipy's tolerance is
+    relative to the statistic, which misses true ties of rates such as k/100 when the
+    difference is small."""
+    pooled = np.concatenate([x, y])
+    n, m = x.size, y.size
+    total = pooled.sum()
+    splits = np.fromiter(
+        itertools.chain.from_iterable(itertools.combinations(range(n + m), n)),
+        dtype=np.intp,
+        count=math.comb(n + m, n) * n,
+    ).reshape(-1, n)
+    first = pooled[splits].sum(axis=1)
+    null = first / n - (total - first) / m
+    obs = x.sum() / n - (total - x.sum()) / m
+    gamma = 100 * np.finfo(float).eps * max(abs(obs), float(np.abs(pooled).max()))
+    less, greater = np.mean(null <= obs + gamma), np.mean(null >= obs - gamma)
+    return float(min(1.0, 2 * min(less, greater)))
+
+
 def permutation_p(a: Sequence[float], b: Sequence[float], seed: int = 0) -> float:
     """Two-sided p-value that runs ``a`` and ``b`` (one value each, e.g. per-run rates) come
-    from one distribution: ``scipy.stats.permutation_test`` of the difference of means over
-    every split of the pooled runs into groups of their sizes (exact up to ``EXACT_LIMIT``
-    splits, sampled with ``seed`` above). With 5 runs a side the smallest possible p is
-    2/252 = 0.008; NaN when a side is empty or every value is the same."""
+    from one distribution: the permutation test of the difference of means over every split of
+    the pooled runs into groups of their sizes (exact up to ``EXACT_LIMIT`` splits; above it
+    ``scipy.stats.permutation_test`` samples that many with ``seed``). With 5 runs a side the
+    smallest possible p is 2/252 = 0.008; NaN when a side is empty or every value is the same."""
     x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     if not x.size or not y.size or np.ptp(np.concatenate([x, y])) == 0:
         return math.nan
-    exact = _rearrangements(x.size, y.size) <= EXACT_LIMIT
+    if _rearrangements(x.size, y.size) <= EXACT_LIMIT:
+        return _exact_split_p(x, y)
     r = ss.permutation_test(
         (x, y), _diff_of_means, permutation_type="independent", vectorized=True,
-        n_resamples=np.inf if exact else EXACT_LIMIT, rng=np.random.default_rng(seed),
+        n_resamples=EXACT_LIMIT, rng=np.random.default_rng(seed),
     )  # fmt: skip
     return float(r.pvalue)
 

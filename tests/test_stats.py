@@ -302,3 +302,37 @@ def test_pooled_interval_is_clopper_pearson() -> None:
     assert lo == pytest.approx(ss.beta.ppf(0.025, 64, 37)) and hi == pytest.approx(
         ss.beta.ppf(0.975, 65, 36)
     )
+
+
+@pytest.mark.parametrize(
+    "a, b",
+    [
+        ([0.9, 0.0, 0.8, 0.7, 0.8], [0.6, 0.85, 0.0, 0.0, 0.3]),
+        ([0.34, 0.58, 0.41, 0.37, 0.58], [0.0, 0.02, 0.42, 0.02, 0.0]),
+        ([0.1, 0.4, 0.35], [0.6, 0.9, 0.7, 0.95]),
+        ([1.0, 1.0, 1.0, 0.0], [1.0, 1.0, 1.0, 1.0, 1.0]),
+        (list(np.linspace(0, 1, 7)), list(np.linspace(0.2, 0.9, 6))),
+    ],
+)
+def test_permutation_p_equals_scipys_exact_test(a: list[float], b: list[float]) -> None:
+    ref = ss.permutation_test(
+        (np.array(a), np.array(b)), lambda x, y, axis=-1: x.mean(axis) - y.mean(axis),
+        permutation_type="independent", n_resamples=np.inf, vectorized=True,
+    ).pvalue  # fmt: skip
+    assert st.permutation_p(a, b) == pytest.approx(ref, abs=1e-12)
+
+
+def test_permutation_p_counts_true_ties_of_rates() -> None:
+    # rates k/100 of 5 + 5 runs whose means differ by 0.4 points: enumerated in integers, where
+    # ties are exact (scipy's tolerance, relative to the small statistic, misses some of them)
+    a, b = [25, 74, 32, 42, 57], [34, 58, 41, 37, 58]
+    pooled = a + b
+    obs = 5 * sum(a) - 5 * sum(b)  # 25 x the difference of means, in integers
+    null = []
+    for idx in itertools.combinations(range(10), 5):
+        s = sum(pooled[i] for i in idx)
+        null.append(5 * s - 5 * (sum(pooled) - s))
+    null = np.array(null)
+    by_hand = min(1.0, 2 * min(np.mean(null <= obs), np.mean(null >= obs)))
+    got = st.permutation_p(np.array(a) / 100, np.array(b) / 100)
+    assert got == pytest.approx(by_hand, abs=1e-12)
