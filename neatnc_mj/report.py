@@ -285,7 +285,9 @@ def _tests(mazes: list[str], tests: dict[str, dict]) -> list[str]:
     lines = ["## Significance tests", ""]
     lines += [
         "Kruskal-Wallis on fitness and on path length, chi-square on success (scipy's default "
-        "correction: Yates' only for 2 algorithms). Each cell is *ours / paper*.",
+        "correction: Yates' only for 2 algorithms). Each cell is *ours / paper*. The unit is "
+        "the run: every test takes one value per run (its winner's fitness, path and success), "
+        "never the episodes of a run.",
         "",
     ]
     body, notes = [], []
