@@ -1,12 +1,13 @@
-"""The README's module table, generated from the package's docstrings (not copied by hand).
+"""The layout tables, generated from the package's docstrings (not copied by hand).
 
-Walks ``neatnc_mj``'s floors, lowest first (``neatnc_mj.FLOORS``): each floor's folder with its
-``__init__`` docstring, then its modules and sub-packages, each with its docstring's summary
-(the first sentence, on one line). Writes the Markdown table between ``<!-- modules:start -->``
-and ``<!-- modules:end -->`` in README.md (``--check``: exit 1 if the README's table is not the
-one the docstrings give, 2 if the markers are missing):
+Walks ``neatnc_mj``'s floors, lowest first (``neatnc_mj.FLOORS``). README.md gets the floors
+(each folder, its ``__init__`` docstring and its modules' names) between ``<!-- floors:begin -->``
+and ``<!-- floors:end -->``; docs/contributing.md gets every module and sub-package with its
+docstring's summary (the first sentence, on one line) between ``<!-- modules:begin -->`` and
+``<!-- modules:end -->``. ``--check``: exit 1 if a page's table is not the one the docstrings
+give, 2 if its markers are missing:
 
-    python scripts/module_table.py [--check] [--readme PATH]
+    python scripts/module_table.py [--check] [--readme PATH] [--contributing PATH]
 """
 
 from __future__ import annotations
@@ -23,7 +24,8 @@ sys.path.insert(0, str(ROOT))  # this tree's package, whichever one is installed
 from neatnc_mj import FLOORS  # noqa: E402
 
 PACKAGE = ROOT / "neatnc_mj"
-BEGIN, END = "<!-- modules:start -->", "<!-- modules:end -->"
+BEGIN, END = "<!-- modules:begin -->", "<!-- modules:end -->"
+FLOORS_BEGIN, FLOORS_END = "<!-- floors:begin -->", "<!-- floors:end -->"
 
 
 def summary(path: Path) -> str:
@@ -59,30 +61,57 @@ def module_table(package: Path = PACKAGE) -> str:
     return "\n".join(out) + "\n"
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--check", action="store_true", help="exit 1 if the README is out of date")
-    p.add_argument("--readme", type=Path, default=ROOT / "README.md", help="default: README.md")
-    a = p.parse_args()
-    text = a.readme.read_text()
-    if text.count(BEGIN) != 1 or text.count(END) != 1:
-        print(f"{a.readme}: no single {BEGIN} ... {END} pair", file=sys.stderr)
-        sys.exit(2)
+def floor_table(package: Path = PACKAGE) -> str:
+    """The Markdown table of the floors: each folder, what it holds, its modules' names."""
+    out = ["| floor (lowest first) | what it holds | modules |", "|---|---|---|"]
+    for floor in FLOORS:
+        folder = package / floor
+        names = ", ".join(f"`{name}`" for name, _ in rows(folder) if name.count("/") <= 1)
+        out.append(f"| `{floor}/` | {summary(folder / '__init__.py')} | {names} |")
+    return "\n".join(out) + "\n"
+
+
+def update(path: Path, begin: str, end: str, table: str, check: bool) -> int:
+    """Write ``table`` between the markers of ``path`` (or, with ``check``, compare): 0 when
+    it is up to date or written, 1 when stale, 2 without the markers."""
+    text = path.read_text()
+    if text.count(begin) != 1 or text.count(end) != 1:
+        print(f"{path}: no single {begin} ... {end} pair", file=sys.stderr)
+        return 2
     new = re.sub(
-        re.escape(BEGIN) + ".*?" + re.escape(END),
-        lambda _: f"{BEGIN}\n{module_table()}{END}",
+        re.escape(begin) + ".*?" + re.escape(end),
+        lambda _: f"{begin}\n{table}{end}",
         text,
         flags=re.S,
     )
-    if a.check:
+    if check:
         if new != text:
             print(
-                f"{a.readme}: the module table is out of date: run python scripts/module_table.py",
+                f"{path}: the module table is out of date: run python scripts/module_table.py",
                 file=sys.stderr,
             )
-        sys.exit(0 if new == text else 1)
-    a.readme.write_text(new)
-    print(f"wrote the module table of {a.readme}")
+        return 0 if new == text else 1
+    path.write_text(new)
+    print(f"wrote the module table of {path}")
+    return 0
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--check", action="store_true", help="exit 1 if a page is out of date")
+    p.add_argument("--readme", type=Path, default=ROOT / "README.md", help="default: README.md")
+    p.add_argument(
+        "--contributing",
+        type=Path,
+        default=ROOT / "docs" / "contributing.md",
+        help="default: docs/contributing.md",
+    )
+    a = p.parse_args()
+    codes = [
+        update(a.readme, FLOORS_BEGIN, FLOORS_END, floor_table(), a.check),
+        update(a.contributing, BEGIN, END, module_table(), a.check),
+    ]
+    sys.exit(max(codes))
 
 
 if __name__ == "__main__":
