@@ -32,6 +32,7 @@ from neatnc_mj.algos import registry as algorithms
 from neatnc_mj.core.errors import NeatncError
 from neatnc_mj.core.io import write_atomic, write_json
 from neatnc_mj.physics.sensing.border import DEFAULT_CELLS
+from neatnc_mj.task.spec import TaskSpec
 from neatnc_mj.world.mazegen import resolve_maze
 from neatnc_mj.world.robot import RADAR_RANGE
 
@@ -76,6 +77,10 @@ class Budget:
     perturb: str | None = None
     """Perturbations every run trains under (``neatnc_mj.physics.perturb``; domain
     randomisation)."""
+
+    def task(self) -> TaskSpec:
+        """The task options every run of the sweep shares (``neatnc_mj.task.spec``)."""
+        return TaskSpec(self.cells, self.radar_range, perturb=self.perturb, motion=self.motion)
 
     def of(self, algo: str) -> dict[str, Any]:
         """The part of the budget that ``algo`` uses (its sensing model included)."""

@@ -22,7 +22,7 @@ from neatnc_mj.algos.ppo.driver import POLICY_RTOL  # noqa: F401 (its one public
 from neatnc_mj.core.errors import NeatncError
 from neatnc_mj.runs.folder import RunInfo
 from neatnc_mj.task.episode import with_perturb_seed
-from neatnc_mj.task.options import sim_options
+from neatnc_mj.task.spec import TaskSpec
 
 if TYPE_CHECKING:
     from neatnc_mj.task.episode import Trace
@@ -84,7 +84,7 @@ def multi_traces(info: RunInfo, strict: bool = True) -> list[Trace]:
     base = copy.deepcopy(w["net"])  # each episode starts from the network's fresh state
     seeds = w.get("perturb_seeds") or [None] * len(w["mazes"])
     for maze, ph, ps in zip(w["mazes"], w["phases"], seeds, strict=True):
-        opts = with_perturb_seed(sim_options(info.spec), ps)
+        opts = with_perturb_seed(TaskSpec.of(info.spec).options, ps)
         res = evaluate_nets(maze, info.spec["algo"], [copy.deepcopy(base)], ph, [0], opts)
         traces.append(res.traces[0])
         fits.append(float(res.fitness[0]))

@@ -17,12 +17,11 @@ from typing import Any
 from neatnc_mj.algos import registry as algorithms
 from neatnc_mj.core.errors import NeatncError
 from neatnc_mj.core.io import write_json
-from neatnc_mj.physics.sensing.border import DEFAULT_CELLS, check_sensing
-from neatnc_mj.physics.simulator import MOTIONS
+from neatnc_mj.physics.sensing.border import DEFAULT_CELLS
 from neatnc_mj.runs.folder import RunFolder
 from neatnc_mj.runs.runjson import write_run_json
 from neatnc_mj.task.episode import EpisodeResult, evaluate
-from neatnc_mj.task.fitness import FITNESSES
+from neatnc_mj.task.spec import TaskSpec
 from neatnc_mj.world.maze import Maze, reset_phases
 from neatnc_mj.world.mazegen import resolve_maze
 from neatnc_mj.world.robot import RADAR_RANGE
@@ -77,17 +76,11 @@ def run_classical(
     perturb: str | None = None,
 ) -> dict[str, Any]:
     """Drive ``algo`` once in ``maze_name`` and write its run folder ``out``; its result."""
-    from neatnc_mj.physics.perturb import parse_perturb
     from neatnc_mj.runs.provenance import versions
 
     algorithms.get(algo, algorithms.families(trains=False), "classical controller")
-    cells = check_sensing(cells, RADAR_RANGE)
-    if motion not in MOTIONS:
-        raise BaselineError(f"unknown motion {motion!r}: choose one of {', '.join(MOTIONS)}")
-    if fitness not in FITNESSES:
-        raise BaselineError(f"unknown fitness {fitness!r}: choose one of {', '.join(FITNESSES)}")
-    pert = parse_perturb(perturb)  # a PerturbError names a bad part
-    perturb = pert.spec if pert is not None else None
+    task = TaskSpec(cells, RADAR_RANGE, fitness, perturb, motion).checked()
+    cells, perturb = task.cells, task.perturb
     maze = resolve_maze(maze_name)
     spec = {
         "maze": maze_name,

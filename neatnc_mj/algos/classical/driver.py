@@ -9,7 +9,7 @@ import numpy as np
 
 from neatnc_mj.algos.driver import Driver, Player, Replayed, perturbed, sensing_budget
 from neatnc_mj.runs.folder import RunFolder, RunFolderError, RunInfo, fitness_of, maze_of, require
-from neatnc_mj.task.options import sim_options
+from neatnc_mj.task.spec import TaskSpec
 
 
 class ClassicalPlayer(Player):
@@ -52,7 +52,7 @@ class ClassicalDriver(Driver):
         from neatnc_mj.algos.classical.baseline import drive
 
         algo, seed = info.spec["algo"], int(info.spec["seed"])
-        res = drive(algo, info.maze, seed, record=True, **sim_options(info.spec))
+        res = drive(algo, info.maze, seed, record=True, **TaskSpec.of(info.spec).options)
         got, want = float(res.fitness[0]), float(info.winner["fitness"])
         return Replayed(res.traces[0], got, want, "the controller")
 

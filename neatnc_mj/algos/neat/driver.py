@@ -10,7 +10,7 @@ import numpy as np
 
 from neatnc_mj.algos.driver import Driver, Player, Replayed, perturbed, sensing_budget
 from neatnc_mj.runs.folder import RunFolder, RunInfo, maze_of, require
-from neatnc_mj.task.options import sim_options
+from neatnc_mj.task.spec import TaskSpec
 
 
 class NeatPlayer(Player):
@@ -59,7 +59,8 @@ class NeatDriver(Driver):
         from neatnc_mj.task.episode import with_perturb_seed
 
         w = info.winner
-        opts = with_perturb_seed(sim_options(info.spec), w.get("perturb_seeds", [None])[0])
+        task = TaskSpec.of(info.spec).options
+        opts = with_perturb_seed(task, w.get("perturb_seeds", [None])[0])
         res = evaluate_nets(info.maze, info.spec["algo"], [w["net"]], w["phases"], [0], opts)
         got, want = float(res.fitness[0]), float(w["fitness"])
         return Replayed(res.traces[0], got, want, "the re-simulated winner")

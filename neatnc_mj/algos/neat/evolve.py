@@ -41,13 +41,10 @@ from neatnc_mj.core.io import (
     write_pickle,
     write_signed_pickle,
 )
-from neatnc_mj.physics.perturb import PerturbError, episode_seed, parse_perturb
-from neatnc_mj.physics.sensing.border import check_sensing
-from neatnc_mj.physics.simulator import MOTIONS
+from neatnc_mj.physics.perturb import episode_seed
 from neatnc_mj.runs.folder import RunFolder
 from neatnc_mj.runs.provenance import versions
 from neatnc_mj.task.episode import EpisodeResult
-from neatnc_mj.task.fitness import FITNESSES
 from neatnc_mj.world.maze import Maze, draw_phases
 from neatnc_mj.world.mazegen import resolve_maze
 
@@ -133,20 +130,8 @@ def _evolve(
         assert spec is not None
         if spec.generations < 1:
             raise EvolveError(f"--generations must be at least 1, got {spec.generations}")
-        spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
-        if spec.fitness not in FITNESSES:
-            raise EvolveError(
-                f"--fitness must be one of {', '.join(FITNESSES)}, got {spec.fitness!r}"
-            )
-        if spec.motion not in MOTIONS:
-            raise EvolveError(f"--motion must be one of {', '.join(MOTIONS)}, got {spec.motion!r}")
-        try:
-            pert = parse_perturb(spec.perturb)
-        except PerturbError as e:
-            raise EvolveError(f"--perturb: {e}") from None
-        spec = replace(spec, perturb=pert.spec if pert is not None else None)
-        if pert is not None and spec.motion != "physics" and pert.moves_robot:
-            raise EvolveError("--perturb: actuator and physics perturbations need --motion physics")
+        task = spec.task.checked()  # one line naming a bad option; canonical cells, perturb
+        spec = replace(spec, cells=task.cells, perturb=task.perturb)
         train = None
         if spec.train_mazes:
             from neatnc_mj.world.mazegen import maze_set

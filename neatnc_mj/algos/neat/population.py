@@ -10,7 +10,7 @@ import numpy as np
 from neatnc_mj.algos.driver import FITNESS_TOL
 from neatnc_mj.runs.folder import RunFolder, RunFolderError, RunInfo
 from neatnc_mj.task.episode import Trace, with_perturb_seed
-from neatnc_mj.task.options import sim_options
+from neatnc_mj.task.spec import TaskSpec
 
 
 def final_population_traces(info: RunInfo, trust: bool = False) -> list[Trace]:
@@ -61,7 +61,9 @@ def final_population_traces(info: RunInfo, trust: bool = False) -> list[Trace]:
         genomes,
         phases,
         record=range(n),
-        options=with_perturb_seed(sim_options(info.spec), (last.get("perturb_seeds") or [None])[0]),
+        options=with_perturb_seed(
+            TaskSpec.of(info.spec).options, (last.get("perturb_seeds") or [None])[0]
+        ),
     )
     for i, g in enumerate(genomes):
         stored = getattr(g, "fitness", None)

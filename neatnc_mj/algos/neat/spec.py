@@ -10,6 +10,7 @@ import numpy as np
 
 from neatnc_mj.physics.perturb import reset_seed
 from neatnc_mj.physics.sensing.border import DEFAULT_CELLS
+from neatnc_mj.task.spec import TaskSpec
 from neatnc_mj.world.maze import Maze, reset_phases
 from neatnc_mj.world.robot import RADAR_RANGE
 
@@ -56,12 +57,14 @@ class RunSpec:
     perturbations), its fitness their mean: a less noisy fitness under randomisation."""
 
     @property
+    def task(self) -> TaskSpec:
+        """The run's task options (``neatnc_mj.task.spec``)."""
+        return TaskSpec(self.cells, self.radar_range, self.fitness, self.perturb, self.motion)
+
+    @property
     def options(self) -> dict[str, Any]:
         """The episode's options of this run (simulator and fitness)."""
-        opts = {"cells": self.cells, "radar_range": self.radar_range, "motion": self.motion}
-        opts |= {"fitness": self.fitness} if self.fitness != "paper" else {}
-        opts |= {"perturb": self.perturb} if self.perturb else {}
-        return opts | ({"passed_cells": True} if self.novelty else {})
+        return self.task.options | ({"passed_cells": True} if self.novelty else {})
 
     def stored(self) -> dict[str, Any]:
         """What ``run.json`` holds of the spec (without ``perturb`` and

@@ -7,7 +7,7 @@ from typing import Any
 
 from neatnc_mj.algos.driver import Driver, Player, Replayed, perturbed
 from neatnc_mj.runs.folder import RunFolder, RunFolderError, RunInfo, fitness_of, maze_of, require
-from neatnc_mj.task.options import sensing_options
+from neatnc_mj.task.spec import TaskSpec
 
 POLICY_RTOL = 1e-7
 """How far a re-simulated PPO episode's fitness may be from the stored one, relative: its
@@ -58,7 +58,7 @@ class PPODriver(Driver):
 
         trace, spec = Trace(), info.spec
         model = load_model(info.path)
-        sensing = sensing_options(spec)
+        sensing = TaskSpec.of(spec).sensing
         ep = run_policy(model, info.maze, spec["observation"], spec["seed"], trace, sensing=sensing)
         got, want = float(ep["fitness"]), float(info.winner["fitness"])
         return Replayed(trace, got, want, "the deterministic policy", POLICY_RTOL)

@@ -8,6 +8,7 @@ from typing import Any
 
 from neatnc_mj.core.errors import NeatncError
 from neatnc_mj.physics.sensing.border import DEFAULT_CELLS
+from neatnc_mj.task.spec import TaskSpec
 from neatnc_mj.world.maze import Maze
 from neatnc_mj.world.robot import RADAR_RANGE
 
@@ -62,12 +63,15 @@ class PPOSpec:
     paper's MLP, its state carried through each episode) instead of ``PPO``."""
 
     @property
+    def task(self) -> TaskSpec:
+        """The run's task options (``neatnc_mj.task.spec``): PPO's robot moves in physics."""
+        return TaskSpec(self.cells, self.radar_range, self.fitness, self.perturb)
+
+    @property
     def sensing(self) -> dict[str, Any]:
         """The env's options of this run: sensing, the fitness where it is not the paper's, the
         perturbations where there are some."""
-        opts = {"cells": self.cells, "radar_range": self.radar_range}
-        opts |= {"perturb": self.perturb} if self.perturb else {}
-        return opts | ({"fitness": self.fitness} if self.fitness != "paper" else {})
+        return self.task.sensing
 
 
 LSTM_SIZE = 128

@@ -41,11 +41,8 @@ from neatnc_mj.core.io import (
     write_json,
     write_signed_pickle,
 )
-from neatnc_mj.physics.perturb import parse_perturb
-from neatnc_mj.physics.sensing.border import check_sensing
 from neatnc_mj.runs.folder import RunFolder
 from neatnc_mj.runs.runjson import read_run_json, write_run_json
-from neatnc_mj.task.fitness import FITNESSES
 from neatnc_mj.world.maze import Maze, maze_from_dict
 from neatnc_mj.world.mazegen import resolve_maze
 
@@ -163,12 +160,9 @@ def _train(
             )
         if spec.observation not in ("radar", "cells"):
             raise PPOError(f"--observation must be radar or cells, got {spec.observation!r}")
-        if spec.fitness not in FITNESSES:
-            raise PPOError(f"--fitness must be one of {', '.join(FITNESSES)}, got {spec.fitness!r}")
+        task = spec.task.checked()  # one line naming a bad option; canonical cells, perturb
         _algo_class(spec.recurrent)  # the extra it needs is there
-        spec = replace(spec, cells=check_sensing(spec.cells, spec.radar_range))
-        pert = parse_perturb(spec.perturb)
-        spec = replace(spec, perturb=pert.spec if pert is not None else None)
+        spec = replace(spec, cells=task.cells, perturb=task.perturb)
         train = None
         if spec.train_mazes:
             from neatnc_mj.world.mazegen import maze_set
