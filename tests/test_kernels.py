@@ -18,6 +18,7 @@ from __future__ import annotations
 import inspect
 import json
 import re
+import sys
 import warnings
 from pathlib import Path
 
@@ -127,9 +128,14 @@ def test_compiled_episodes_equal_the_numpy_path(
 
 def test_every_kernel_the_simulator_calls_has_a_numpy_twin() -> None:
     # a kernel without a twin would run compiled in the "numpy" episodes, and the comparison
-    # above would compare it with itself
-    called = set(re.findall(r"kernels\.(\w+)\(", inspect.getsource(sim_mod)))
-    assert called and called <= set(TWINS), sorted(called - set(TWINS))
+    # above would compare it with itself; the simulator calls them in its parts' modules
+    sim = Simulator(resolve_maze("dynamic"), 2)
+    kinds = {type(v).__module__ for v in vars(sim).values()}
+    parts = {sim_mod} | {sys.modules[m] for m in kinds if m.startswith("neatnc_mj.physics.")}
+    assert {"stepping", "movers", "senses"} <= {p.__name__.rsplit(".", 1)[1] for p in parts}
+    called = {k for p in parts for k in re.findall(r"kernels\.(\w+)\(", inspect.getsource(p))}
+    assert {"running_agents", "wheel_controls", "finish_sensing"} <= called
+    assert called <= set(TWINS), sorted(called - set(TWINS))
 
 
 def test_the_numpy_path_is_the_one_that_runs(monkeypatch: pytest.MonkeyPatch) -> None:

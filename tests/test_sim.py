@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+import io
+import pickle
+import re
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -459,3 +466,55 @@ def test_the_profile_times_physics_and_sensing_of_every_running_agent(n: int) ->
     assert t["physics_agents"] == t["sensed"] == running == 5 * n
     assert t["physics_s"] > 0 and t["sensing_s"] > 0
     assert Simulator(arena(), n).timings["physics_s"] == 0.0  # off by default
+
+
+def _old_package(tmp: Path, rev: str) -> str:
+    """``rev``'s package under another name in ``tmp`` (as ``scripts/bench_against.py``)."""
+    root = Path(__file__).resolve().parent.parent
+    tar = subprocess.run(["git", "-C", str(root), "archive", rev, "neatnc_mj"], capture_output=True)
+    if tar.returncode:
+        pytest.skip(f"{rev} is not in this checkout's history")
+    subprocess.run(["tar", "-x", "-C", str(tmp)], input=tar.stdout, check=True)
+    (tmp / "neatnc_mj").rename(tmp / "neatnc_old")
+    for f in (tmp / "neatnc_old").rglob("*.py"):
+        f.write_text(re.sub(r"\bneatnc_mj\b", "neatnc_old", f.read_text()))
+    (tmp / "assets").symlink_to(root / "assets")
+    sys.path.insert(0, str(tmp))
+    return "neatnc_old"
+
+
+class _Renamed(pickle.Unpickler):
+    def find_class(self, module: str, name: str) -> object:
+        return super().find_class(module.replace("neatnc_old", "neatnc_mj"), name)
+
+
+@pytest.mark.slow
+def test_a_simulator_pickled_before_the_split_goes_on_exactly(tmp_path: Path) -> None:
+    """A simulator pickled by the flat simulator of f0e8653 (a PPO checkpoint's env) goes on
+    under this one as it would have there: one robot, and three with their own movers."""
+    import importlib
+
+    pkg = _old_package(tmp_path, "f0e8653")
+    old = importlib.import_module(f"{pkg}.physics.simulator")
+    maze = importlib.import_module(f"{pkg}.world.maze").paper_maze("dynamic")
+    rng = np.random.default_rng(5)
+    try:
+        for n, cells in ((1, "spine"), (3, "spine"), (2, "rays")):
+            sim = old.Simulator(maze, n, seed=2, cells=cells)
+            sim.reset()
+            if n == 3:
+                sim.reset_agents(np.array([1]), rng.uniform(0, 6, (1, len(maze.movers))))
+            acts = np.column_stack([rng.uniform(-0.5, 0.5, (60, n)), np.full((60, n), 0.7)])
+            acts = acts.reshape(60, 2, n).transpose(0, 2, 1)
+            for a in acts[:20]:
+                sim.step(a)
+            new = _Renamed(io.BytesIO(pickle.dumps(sim))).load()
+            assert type(new) is Simulator
+            for a in acts[20:]:
+                want, got = sim.step(a), new.step(a)
+                for f in ("pose", "cells", "radar", "movers", "collided", "path_length"):
+                    assert getattr(want, f).tobytes() == getattr(got, f).tobytes(), f
+                assert sim._state.tobytes() == new._state.tobytes()
+            assert want.t == got.t == 60
+    finally:
+        sys.path.remove(str(tmp_path))

@@ -1,7 +1,7 @@
 """Sensing models of the border cells: what "an obstacle occupies a cell" means for the robot.
 
 One option, ``cells``, names the model everywhere (``Simulator``, the Gymnasium env,
-``neatnc evolve --cells``, ``neatnc experiment --cells``, ``train-ppo --cells``, ``run.json``):
+``neatnc evolve --cells``, ``neatnc experiment --cells``, ``train-ppo --cells``, a run's record):
 
 * ``spine`` (the default): exact occupancy of the obstacles' spines: a wall's centre line (its
   box eroded by half its thickness) and a mover's centre. The paper's code sees walls this way
