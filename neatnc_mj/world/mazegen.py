@@ -6,7 +6,10 @@ cells (every cell reachable, one way between any two), with a fraction ``loops``
 it leaves removed again to make other ways. The start is at the centre of a cell at the end of
 the grid's longest path, facing its way out, and the goal at the centre of the cell farthest
 from it; the see zone is the goal's cell. Corridors are at least 1.0 m wide by construction (the
-grid is refused if a cell would leave less) and the goal is checked reachable by the robot's
+grid is refused if a cell would leave less); with ``corridor=W`` the cells are instead ``W`` plus a
+wall's thickness wide and the arena is sized to the grid (narrow corridors, or grids too large
+for the paper's arena at 1 m), never narrower than ``NARROWEST``. The goal is checked reachable by
+the robot's
 footprint (a 2 cm occupancy grid of the walls grown by the body radius). ``movers`` cylinders
 glide to and fro inside cells that are neither the start's nor the goal's, off the walls (with
 ``on_route=1`` only in cells of the start's way to the goal: every episode must pass them).
@@ -43,7 +46,12 @@ SIZE = ARENA
 BORDER = WALL_THICKNESS
 THICK = WALL_THICKNESS
 MIN_CORRIDOR = 1.0
-"""Narrowest free passage (m) a generated maze may have."""
+"""Narrowest free passage (m) a generated maze in the paper's arena may have."""
+NARROWEST = 2 * ROBOT_RADIUS + 0.2
+"""Narrowest corridor (m) the ``corridor`` knob takes: the robot's 0.2 m footprint with 0.1 m to
+spare on each side."""
+MAX_GRID = 30
+"""Columns or rows at most with the ``corridor`` knob."""
 PREFIX = "random"
 
 
@@ -62,16 +70,28 @@ class Knobs:
     mover_speed: float = 1.0
     """A factor on the movers' drawn speeds (the same draws): below 1 slower movers, e.g. for a
     curriculum that meets slow movers first."""
+    corridor: float = 0.0
+    """0 (the default): the grid fills the paper's 8 x 6 m arena; W > 0: every cell is W m of
+    floor plus a wall's thickness square, and the arena is the grid's size plus the border."""
+
+    def size(self) -> tuple[float, float]:
+        """The arena (m): the paper's, or the grid's with ``corridor``."""
+        if not self.corridor:
+            return SIZE
+        pitch = self.corridor + THICK
+        return round(self.cols * pitch + 2 * BORDER, 9), round(self.rows * pitch + 2 * BORDER, 9)
 
     def check(self) -> Knobs:
-        w, h = _cell_size(self.cols, self.rows)
         if self.cols < 2 or self.rows < 1:
             raise MazeError(f"a generated maze needs cols >= 2 and rows >= 1, got {self}")
-        if min(w, h) - THICK < MIN_CORRIDOR:
+        if self.corridor:
+            self._check_corridor()
+        w, h = _cell_size(self.size(), self.cols, self.rows)
+        if not self.corridor and min(w, h) - THICK < MIN_CORRIDOR:
             raise MazeError(
                 f"a {self.cols} x {self.rows} grid leaves corridors of {min(w, h) - THICK:.2f} m, "
                 f"under {MIN_CORRIDOR} m: use at most {_max_cells(0)} columns and "
-                f"{_max_cells(1)} rows"
+                f"{_max_cells(1)} rows, or corridor=W to size the arena to the grid"
             )
         if not 0.0 <= self.loops <= 1.0:
             raise MazeError(f"loops must be a fraction in [0, 1], got {self.loops}")
@@ -84,7 +104,24 @@ class Knobs:
                 f"movers must be between 0 and {self.cols * self.rows - 2} (cells other than "
                 f"the start's and the goal's), got {self.movers}"
             )
+        if self.movers and _reach(w, h) <= 0:
+            raise MazeError(
+                f"cells of {w:.2f} x {h:.2f} m leave a {2 * MOVER_RADIUS} m mover no room to "
+                "glide: use wider corridors or no movers"
+            )
         return self
+
+    def _check_corridor(self) -> None:
+        if not (math.isfinite(self.corridor) and self.corridor >= NARROWEST):
+            raise MazeError(
+                f"corridor must be a width >= {NARROWEST:.1f} m (the robot's footprint with "
+                f"0.1 m to spare each side), got {self.corridor}"
+            )
+        if max(self.cols, self.rows) > MAX_GRID or max(self.size()) > 100.0:
+            raise MazeError(
+                f"with corridor, at most {MAX_GRID} columns and rows and a 100 m arena, got "
+                f"{self.cols} x {self.rows} of {self.corridor} m"
+            )
 
     def suffix(self) -> str:
         """``:key=value`` for each knob that differs from the default."""
@@ -96,13 +133,18 @@ class Knobs:
         )
 
 
-def _inner() -> tuple[float, float, float, float]:
-    return BORDER, BORDER, SIZE[0] - BORDER, SIZE[1] - BORDER
+def _inner(size: tuple[float, float] = SIZE) -> tuple[float, float, float, float]:
+    return BORDER, BORDER, size[0] - BORDER, size[1] - BORDER
 
 
-def _cell_size(cols: int, rows: int) -> tuple[float, float]:
-    x0, y0, x1, y1 = _inner()
+def _cell_size(size: tuple[float, float], cols: int, rows: int) -> tuple[float, float]:
+    x0, y0, x1, y1 = _inner(size)
     return (x1 - x0) / max(cols, 1), (y1 - y0) / max(rows, 1)
+
+
+def _reach(w: float, h: float) -> float:
+    """How far a mover glides each way from its cell's centre (m), along the longer side."""
+    return max(w, h) / 2 - THICK / 2 - MOVER_RADIUS - 0.1
 
 
 def _max_cells(axis: int) -> int:
@@ -117,7 +159,7 @@ def generate(seed: int, knobs: Knobs | None = None) -> Maze:
     if not isinstance(seed, int | np.integer) or seed < 0:
         raise MazeError(f"a maze seed must be an integer >= 0, got {seed!r}")
     rng = np.random.default_rng(int(seed))
-    cols, rows = k.cols, k.rows
+    cols, rows, size = k.cols, k.rows, k.size()
     n = cols * rows
     # every edge between neighbouring cells, then a random spanning tree (Kruskal)
     edges = [(c, c + 1) for c in range(n) if (c % cols) < cols - 1]
@@ -142,7 +184,7 @@ def generate(seed: int, knobs: Knobs | None = None) -> Maze:
     n_loops = round(k.loops * len(closed))
     for i in sorted(rng.choice(len(closed), n_loops, replace=False).tolist()) if n_loops else []:
         open_.add(closed[i])
-    walls = _walls([e for e in edges if e not in open_], cols, rows)
+    walls = _walls([e for e in edges if e not in open_], size, cols, rows)
     nbrs: dict[int, list[int]] = {c: [] for c in range(n)}
     for a, b in sorted(open_):
         nbrs[a].append(b)
@@ -152,11 +194,11 @@ def generate(seed: int, knobs: Knobs | None = None) -> Maze:
     start_cell = far
     goal_cell = _farthest(nbrs, start_cell)
     route = _path(nbrs, start_cell, goal_cell)
-    sx, sy = _centre(start_cell, cols, rows)
-    nx, ny = _centre(route[1], cols, rows)
+    sx, sy = _centre(start_cell, size, cols, rows)
+    nx, ny = _centre(route[1], size, cols, rows)
     heading = math.atan2(ny - sy, nx - sx)
-    gx, gy = _centre(goal_cell, cols, rows)
-    w, h = _cell_size(cols, rows)
+    gx, gy = _centre(goal_cell, size, cols, rows)
+    w, h = _cell_size(size, cols, rows)
     zone = (
         gx - w / 2 + THICK / 2,
         gy - h / 2 + THICK / 2,
@@ -172,7 +214,7 @@ def generate(seed: int, knobs: Knobs | None = None) -> Maze:
     movers = _movers(rng, k.movers, cells, k)
     maze = Maze(
         name=f"{PREFIX}@{int(seed)}{k.suffix()}",
-        size=SIZE,
+        size=size,
         walls=tuple(walls),
         start=(sx, sy, heading),
         goal=(gx, gy),
@@ -185,23 +227,25 @@ def generate(seed: int, knobs: Knobs | None = None) -> Maze:
     return maze
 
 
-def _centre(c: int, cols: int, rows: int) -> tuple[float, float]:
-    x0, y0, _, _ = _inner()
-    w, h = _cell_size(cols, rows)
+def _centre(c: int, size: tuple[float, float], cols: int, rows: int) -> tuple[float, float]:
+    x0, y0, _, _ = _inner(size)
+    w, h = _cell_size(size, cols, rows)
     return x0 + (c % cols + 0.5) * w, y0 + (c // cols + 0.5) * h
 
 
-def _walls(closed: list[tuple[int, int]], cols: int, rows: int) -> list[Wall]:
+def _walls(
+    closed: list[tuple[int, int]], size: tuple[float, float], cols: int, rows: int
+) -> list[Wall]:
     """The border, and one wall per run of closed edges along a grid line (0.2 m thick, each
     end grown by half the thickness so that walls meeting at a grid point join)."""
-    x0, y0, x1, y1 = _inner()
-    w, h = _cell_size(cols, rows)
+    x0, y0, x1, y1 = _inner(size)
+    w, h = _cell_size(size, cols, rows)
     t = THICK / 2
     out = [
-        Wall(0.0, 0.0, SIZE[0], BORDER),
-        Wall(0.0, SIZE[1] - BORDER, SIZE[0], SIZE[1]),
-        Wall(0.0, BORDER, BORDER, SIZE[1] - BORDER),
-        Wall(SIZE[0] - BORDER, BORDER, SIZE[0], SIZE[1] - BORDER),
+        Wall(0.0, 0.0, size[0], BORDER),
+        Wall(0.0, size[1] - BORDER, size[0], size[1]),
+        Wall(0.0, BORDER, BORDER, size[1] - BORDER),
+        Wall(size[0] - BORDER, BORDER, size[0], size[1] - BORDER),
     ]
     shut = set(closed)
     for i in range(1, cols):  # vertical line x = x0 + i w, between columns i-1 and i
@@ -259,10 +303,11 @@ def _movers(rng: np.random.Generator, count: int, cells: list[int], k: Knobs) ->
     ``mover_speed``."""
     if not count:
         return []
-    w, h = _cell_size(k.cols, k.rows)
+    size = k.size()
+    w, h = _cell_size(size, k.cols, k.rows)
     out = []
     for c in sorted(rng.choice(cells, count, replace=False).tolist()):
-        cx, cy = _centre(c, k.cols, k.rows)
+        cx, cy = _centre(c, size, k.cols, k.rows)
         along_x = bool(rng.integers(2)) if abs(w - h) < 1e-9 else w > h
         reach = (w if along_x else h) / 2 - THICK / 2 - MOVER_RADIUS - 0.1
         speed = float(rng.uniform(0.03, 0.04))
@@ -319,11 +364,11 @@ def _knobs(parts: list[str], text: str) -> Knobs:
         if not eq or key not in names:
             raise MazeError(
                 f"bad knob {p!r} in {text!r}: use cols=N, rows=N, loops=F, movers=N, "
-                "on_route=1 or mover_speed=F, e.g. "
+                "on_route=1, mover_speed=F or corridor=W, e.g. "
                 "random:20@0:cols=5:loops=0.25"
             )
         try:
-            real = key in ("loops", "mover_speed")
+            real = key in ("loops", "mover_speed", "corridor")
             if not real and not _whole(value):
                 raise ValueError(value)
             kw[key] = float(value) if real else int(value)
