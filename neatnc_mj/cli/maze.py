@@ -17,7 +17,8 @@ def cmd_generate(args: argparse.Namespace) -> None:
     out = check_out_file(args.out, (".json", ".toml"), "--out")
     if args.png is not None:
         check_out_file(args.png, (".png",), "--png")
-    maze = generate(args.seed, Knobs(args.cols, args.rows, args.loops, args.movers))
+    knobs = Knobs(args.cols, args.rows, args.loops, args.movers, corridor=args.corridor)
+    maze = generate(args.seed, knobs)
     save_maze(maze, out)
     print(
         f"wrote {out}: {maze.name}, {len(maze.walls) - 4} inner walls, {len(maze.movers)} "
@@ -46,7 +47,7 @@ def cmd_import(args: argparse.Namespace) -> None:
     out = check_out_file(args.out, (".json", ".toml"), "--out")
     if args.png is not None:
         check_out_file(args.png, (".png",), "--png")
-    maze = import_file(args.file, args.size, args.min_corridor)
+    maze = import_file(args.file, args.size, args.min_corridor, args.thin_walls)
     save_maze(maze, out)
     w, h = maze.size
     cell = maze.see_zone[2] - maze.see_zone[0]  # the goal zone is one cell
@@ -89,6 +90,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--loops", type=float, default=d.loops, help="fraction of walls removed again (0)"
     )
     g.add_argument("--movers", type=int, default=d.movers, help="moving cylinders (0)")
+    g.add_argument(
+        "--corridor",
+        type=float,
+        default=d.corridor,
+        help="cells of this much floor (m, at least 0.4) plus a wall, the arena sized to the "
+        "grid (default 0: the grid fills the paper's 8 x 6 m arena)",
+    )
     g.add_argument("--out", required=True, help="maze file to write (.json or .toml)")
     g.add_argument("--png", help="also write a picture of the maze (.png)")
     g.set_defaults(func=cmd_generate)
@@ -108,6 +116,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     i.add_argument(
         "--min-corridor", type=float, default=1.0, help="narrowest corridor (m, default 1.0)"
+    )
+    i.add_argument(
+        "--thin-walls",
+        action="store_true",
+        help="labmaze's layout as thin walls: the even rows and columns 0.2 m wide (walls, "
+        "doors), the odd ones corridor-wide (odd rows and columns needed)",
     )
     i.add_argument("--png", help="also write a picture of the maze (.png)")
     i.set_defaults(func=cmd_import)

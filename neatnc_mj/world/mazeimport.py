@@ -12,6 +12,14 @@ paper's 8 x 6 m by default), or ``min_corridor`` (1 m) if that is larger, so tha
 corridor is never narrower than a generated maze's; the arena is then the grid times ``s``.
 Runs of wall cells become wall boxes. The start faces the first step of the way to the goal; the
 goal zone is its cell. The result is a ``Maze``, written as a maze file that every command loads.
+
+DeepMind Lab's walls are whole cells; our robot, its border cells and the generated mazes assume
+thin walls (0.2 m). With ``thin=True`` a maze laid out as labmaze lays them (odd rows and
+columns, walls on the even lines and corridors and rooms on the odd ones) keeps its topology at
+our scale: the even lines become 0.2 m wide (``WALL_THICKNESS``: the walls there are thin boxes,
+the floor there a door's or a room's strip) and the odd ones ``c`` wide, the largest that fits the
+arena or ``min_corridor`` if that is larger. A wall cell on an odd row and column (labmaze fills
+dead ends with them) becomes a ``c`` x ``c`` block.
 """
 
 from __future__ import annotations
@@ -20,7 +28,15 @@ import math
 from collections import deque
 from pathlib import Path
 
-from neatnc_mj.world.maze import ARENA, GOAL_RADIUS, Maze, MazeError, Wall, _read_small
+from neatnc_mj.world.maze import (
+    ARENA,
+    GOAL_RADIUS,
+    WALL_THICKNESS,
+    Maze,
+    MazeError,
+    Wall,
+    _read_small,
+)
 from neatnc_mj.world.mazegen import reachable
 
 WALL = "*"
@@ -104,23 +120,57 @@ def _wall_boxes(rows: list[str]) -> list[tuple[int, int, int, int]]:
     return sorted(out)
 
 
+def _edges(n: int, s: float, thin: bool) -> list[float]:
+    """Where the ``n`` cells of a row (or column) begin and end: ``s`` wide each, or with
+    ``thin`` 0.2 m on the even ones and ``s`` on the odd ones."""
+    if not thin:
+        return [i * s for i in range(n + 1)]
+    out = [0.0]
+    for i in range(n):
+        out.append(out[-1] + (WALL_THICKNESS if i % 2 == 0 else s))
+    return out
+
+
+def _corridor(
+    n_rows: int, n_cols: int, size: tuple[float, float], least: float, thin: bool
+) -> float:
+    """The side (m) of an (odd) cell: the largest that fits ``size``, at least ``least``."""
+    if not thin:
+        return max(least, min(size[0] / n_cols, size[1] / n_rows))
+    fit = [
+        (span - (n + 1) // 2 * WALL_THICKNESS) / (n // 2)
+        for span, n in ((size[0], n_cols), (size[1], n_rows))
+    ]
+    return max(least, min(fit))
+
+
 def import_text(
     text: str,
     name: str,
     size: tuple[float, float] = ARENA,
     min_corridor: float = 1.0,
     where: str = "maze text",
+    thin: bool = False,
 ) -> Maze:
-    """The ``Maze`` of a DeepMind Lab text maze (see the module's docstring)."""
+    """The ``Maze`` of a DeepMind Lab text maze (see the module's docstring); ``thin``: its
+    walls as thin walls (labmaze's layout, odd rows and columns)."""
     rows = parse_grid(text, where)
     if not (all(math.isfinite(v) and v > 0 for v in size) and min_corridor > 0):
         raise MazeError(f"the arena {size} and the corridor width {min_corridor} must be > 0")
     n_rows, n_cols = len(rows), len(rows[0])
-    s = max(min_corridor, min(size[0] / n_cols, size[1] / n_rows))
-    width, height = n_cols * s, n_rows * s
+    if thin and (n_rows % 2 == 0 or n_cols % 2 == 0 or min(n_rows, n_cols) < 3):
+        raise MazeError(
+            f"{where}: {n_rows} rows x {n_cols} columns; thin walls need an odd number of each "
+            "(labmaze's layout: walls on the even lines, corridors on the odd ones)"
+        )
+    s = _corridor(n_rows, n_cols, size, min_corridor, thin)
+    xe, ye = _edges(n_cols, s, thin), _edges(n_rows, s, thin)
+    width, height = xe[-1], ye[-1]
 
     def centre(r: int, c: int) -> tuple[float, float]:
-        return ((c + 0.5) * s, height - (r + 0.5) * s)
+        if not thin:
+            return ((c + 0.5) * s, height - (r + 0.5) * s)
+        return ((xe[c] + xe[c + 1]) / 2, height - (ye[r] + ye[r + 1]) / 2)
 
     cells = [(r, c) for r in range(n_rows) for c in range(n_cols)]
     start = next(rc for rc in cells if rows[rc[0]][rc[1]] == SPAWN)
@@ -143,7 +193,7 @@ def import_text(
     (sx, sy), (nx, ny) = centre(*start), centre(*nxt)
     heading = math.atan2(ny - sy, nx - sx) if nxt != start else 0.0
     walls = [
-        Wall(c0 * s, height - r1 * s, c1 * s, height - r0 * s)
+        Wall(xe[c0], height - ye[r1], xe[c1], height - ye[r0])
         for r0, r1, c0, c1 in _wall_boxes(rows)
     ]
     gx, gy = centre(*goal)
@@ -159,7 +209,10 @@ def import_text(
 
 
 def import_file(
-    path: str | Path, size: tuple[float, float] = ARENA, min_corridor: float = 1.0
+    path: str | Path,
+    size: tuple[float, float] = ARENA,
+    min_corridor: float = 1.0,
+    thin: bool = False,
 ) -> Maze:
     """``import_text`` of a file (its stem names the maze), checked that the robot can drive from
     the start to the goal (``mazegen.reachable``); one-line errors for a missing, oversized,
@@ -176,7 +229,7 @@ def import_file(
     name = p.stem
     if not (0 < len(name) <= 100 and name.isprintable()):
         raise MazeError(f"{p}: the file's name must be 1-100 printable characters")
-    maze = import_text(text, name, size, min_corridor, str(p))
+    maze = import_text(text, name, size, min_corridor, str(p), thin)
     if not reachable(maze):
         raise MazeError(f"{path}: the robot cannot drive from the spawn point to the goal")
     return maze
