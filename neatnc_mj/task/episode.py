@@ -10,8 +10,10 @@ import numpy as np
 
 from neatnc_mj.physics.sensing.border import DEFAULT_CELLS
 from neatnc_mj.physics.simulator import Simulator, State
+from neatnc_mj.task import contact
 from neatnc_mj.task import fitness as fit
 from neatnc_mj.task.arena import cell_index, grid_shape
+from neatnc_mj.task.limits import step_limit
 from neatnc_mj.task.popnet import PopulationNet, supported
 from neatnc_mj.world.maze import Maze
 from neatnc_mj.world.robot import RADAR_RANGE
@@ -61,6 +63,8 @@ class EpisodeResult:
     passed: np.ndarray | None = None
     """(n, cells) bool: the arena cells (``novelty.cell_index``) each agent passed, with
     ``passed_cells``; None otherwise."""
+    hit: np.ndarray | None = None
+    """(n,) what each agent's collision hit (``contact.WALL`` or ``MOVER``; 0 if none)."""
 
     def take(self, idx: np.ndarray) -> EpisodeResult:
         """Agents ``idx``, in that order, with their agent-steps (no traces); itself where
@@ -79,6 +83,7 @@ class EpisodeResult:
             agent_steps=int(steps.sum()),
             end=None if self.end is None else self.end[idx],
             passed=None if self.passed is None else self.passed[idx],
+            hit=None if self.hit is None else self.hit[idx],
         )
 
     def summary(self, i: int) -> dict[str, Any]:
@@ -88,6 +93,7 @@ class EpisodeResult:
             "path_length": float(self.path_length[i]),
             "success": bool(self.arrived[i]),
             "collided": bool(self.collided[i]),
+            "collision": contact.KINDS[int(self.hit[i])] if self.hit is not None else None,
             "steps": int(self.steps[i]),
             "terms": {k: float(v[i]) for k, v in self.terms.items()},
         }
@@ -106,6 +112,7 @@ def concat(parts: Sequence[EpisodeResult]) -> EpisodeResult:
         agent_steps=sum(p.agent_steps for p in parts),
         end=cat([p.end for p in parts]) if parts[0].end is not None else None,
         passed=cat([p.passed for p in parts]) if parts[0].passed is not None else None,
+        hit=cat([p.hit for p in parts]) if all(p.hit is not None for p in parts) else None,
     )
 
 
@@ -115,15 +122,16 @@ def run_episode(
     observation: str,
     phases: np.ndarray | None = None,
     *,
-    max_steps: int = fit.EPISODE_STEPS,
+    max_steps: int | None = None,
     record: Sequence[int] = (),
     fitness: str = "paper",
     passed_cells: bool = False,
     perturb_seed: int | None = None,
     on_step: Callable[[Episode], None] | None = None,
 ) -> EpisodeResult:
-    """Drive ``sim``'s agents with ``policies`` (one each, reset by the caller) for one episode;
-    ``fitness`` names the displacement term (``fitness.FITNESSES``); ``passed_cells`` records
+    """Drive ``sim``'s agents with ``policies`` (one each, reset by the caller) for one episode
+    of ``max_steps`` (by default the maze's ``limits.step_limit``); ``fitness`` names the
+    displacement term (``fitness.FITNESSES``); ``passed_cells`` records
     the arena cells each agent passed (novelty search's behaviour); ``perturb_seed`` seeds a
     perturbed simulator's episode (``Simulator.reset``); ``on_step`` is called after every
     control step (evolution's workers hand running agents on from there)."""
@@ -154,7 +162,7 @@ class Episode:
         observation: str,
         phases: np.ndarray | None = None,
         *,
-        max_steps: int = fit.EPISODE_STEPS,
+        max_steps: int | None = None,
         record: Sequence[int] = (),
         fitness: str = "paper",
         passed_cells: bool = False,
@@ -167,13 +175,16 @@ class Episode:
         if len(policies) != n:
             raise ValueError(f"need {n} policies, one per agent, got {len(policies)}")
         self.sim, self.policies, self.observation = sim, policies, observation
-        self.max_steps = max_steps
+        self.max_steps = step_limit(sim.maze) if max_steps is None else max_steps
         maze = sim.maze
         self.goal = np.asarray(maze.goal, dtype=np.float64)
         self.zone = np.asarray(maze.see_zone, dtype=np.float64)
         self.total = fit.Fitness(n, fit.distance_for(maze, fitness))
         self.steps = np.zeros(n, dtype=np.int64)
         """Control steps each agent ran (in this simulator and any it came from)."""
+        self.hit = np.zeros(n, dtype=np.int8)
+        """What each agent's collision hit (``contact``; agents that came from another
+        simulator were running, so 0)."""
         self.left = np.zeros(n, dtype=bool)
         """Agents exported to another simulator: they go on there, their rows here are void."""
         self.simulated = 0
@@ -224,6 +235,10 @@ class Episode:
         )  # fmt: skip
         self.steps[idx] += 1
         self.simulated += len(idx)
+        for i in idx[new.collided[idx]]:  # agents that collided in this step
+            self.hit[i] = contact.hit_kind(
+                self.sim.maze, new.pose[i], _movers(state, i), _movers(new, i)
+            )
         self.state = new
         for hook in STEP_HOOKS:
             hook(self, idx)
@@ -282,7 +297,7 @@ class Episode:
         observation: str,
         exported: dict[str, Any],
         *,
-        max_steps: int = fit.EPISODE_STEPS,
+        max_steps: int | None = None,
         fitness: str = "paper",
         passed_cells: bool = False,
     ) -> Episode:
@@ -321,7 +336,13 @@ class Episode:
             traces=self.traces,
             end=state.pose[:, :2].copy(),
             passed=self.passed,
+            hit=self.hit.copy(),
         )
+
+
+def _movers(state: State, i: int) -> np.ndarray:
+    """The mover centres agent ``i`` sees in ``state`` (shared, or its own)."""
+    return state.movers[i] if state.movers.ndim == 3 else state.movers
 
 
 def with_perturb_seed(options: dict[str, Any], seed: int | None) -> dict[str, Any]:
@@ -342,7 +363,7 @@ def evaluate(
     observation: str,
     phases: np.ndarray | None,
     *,
-    max_steps: int = fit.EPISODE_STEPS,
+    max_steps: int | None = None,
     record: Sequence[int] = (),
     cells: str = DEFAULT_CELLS,
     radar_range: float = RADAR_RANGE,

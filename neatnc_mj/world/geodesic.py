@@ -54,9 +54,16 @@ def _blocked(p: np.ndarray, q: np.ndarray, boxes: np.ndarray) -> np.ndarray:
 
 
 class GeodesicField:
-    """Distance to the goal along the free floor of ``maze`` (m), for any points."""
+    """Distance to the goal along the free floor of ``maze`` (m), for any points; with
+    ``grid=False`` only the corners' graph is built (``exact`` works, calling does not)."""
 
-    def __init__(self, maze: Maze, resolution: float = RESOLUTION, growth: float = GROWTH):
+    def __init__(
+        self,
+        maze: Maze,
+        resolution: float = RESOLUTION,
+        growth: float = GROWTH,
+        grid: bool = True,
+    ):
         self.maze, self.resolution = maze, resolution
         w, h = maze.size
         g = growth
@@ -73,6 +80,9 @@ class GeodesicField:
         inside = (corners > 0).all(1) & (corners[:, 0] < w) & (corners[:, 1] < h)
         self.corners = corners[inside & ~self._in_wall(corners)]
         self.corner_dist = self._dijkstra(goal)
+        self.goal = goal
+        if not grid:
+            return
         xs = np.arange(0.0, w + resolution / 2, resolution)
         ys = np.arange(0.0, h + resolution / 2, resolution)
         self.xs, self.ys = xs, ys
@@ -136,6 +146,11 @@ class GeodesicField:
             _, (ix, iy) = distance_transform_edt(bad, return_indices=True)
             self.grid = self.grid[ix, iy]
 
+    def exact(self, xy: np.ndarray) -> np.ndarray:
+        """Exact distances (m) of points ``xy`` (N, 2) on the grown walls, no grid (inf where
+        the goal cannot be reached)."""
+        return self._distances(np.atleast_2d(np.asarray(xy, dtype=np.float64)), self.goal)
+
     def __call__(self, xy: np.ndarray) -> np.ndarray:
         """Distances (m) of points ``xy`` (..., 2), bilinear between grid nodes."""
         xy = np.asarray(xy, dtype=np.float64)
@@ -151,6 +166,13 @@ class GeodesicField:
             + g[ix, iy + 1] * (1 - tx) * ty
             + g[ix + 1, iy + 1] * tx * ty
         )
+
+
+@lru_cache(maxsize=4096)
+def route_length(maze: Maze) -> float:
+    """The length (m) of the shortest way of the robot's centre from the maze's start to its
+    goal's centre (exact on the grown walls; a few milliseconds, no grid)."""
+    return float(GeodesicField(maze, grid=False).exact(np.asarray(maze.start[:2]))[0])
 
 
 @lru_cache(maxsize=256)
