@@ -113,6 +113,7 @@ def evaluate_run(
             s = seed + p
             ep, poses = player.play(maze, s, options, keep_paths)
             row = {k: ep[k] for k in ("fitness", "success", "path_length", "collided", "steps")}
+            row["collision"] = ep.get("collision")  # "wall", "mover" or None
             eps.append({"seed": s, **row})
             if keep_paths:
                 paths.setdefault(maze.name, []).append(np.asarray(poses)[:, :2])

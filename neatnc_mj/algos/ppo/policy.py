@@ -25,11 +25,15 @@ def run_policy(
     trace: Trace | None = None,
     sensing: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """One episode of the deterministic policy; its return is the fitness (paper units).
+    """One episode of the deterministic policy, as long as the maze's step limit
+    (``task.limits``); its return is the fitness (paper units).
 
     With a ``trace``, every step is recorded into it (cells included), for rendering."""
+    from neatnc_mj.task import contact
+    from neatnc_mj.task.limits import step_limit
+
     sense = ("cells", "radar") if trace is not None else None
-    env = make_env(maze, observation, seed, sense, sensing)
+    env = make_env(maze, observation, seed, sense, sensing, step_limit(maze))
     obs, info = env.reset(seed=seed)
     total, steps, done = 0.0, 0, False
     terms = {k: 0.0 for k in info["terms"]}
@@ -38,6 +42,7 @@ def run_policy(
     act = EpisodePolicy(model)  # a recurrent policy's memory carried from step to step
     while not done:
         action = act(obs)
+        before = env.unwrapped.state.movers
         obs, reward, terminated, truncated, info = env.step(action)
         total += float(reward)
         steps += 1
@@ -46,12 +51,15 @@ def run_policy(
         done = terminated or truncated
         if trace is not None:
             trace.add(env.unwrapped.state, 0, total)
+    end = env.unwrapped.state
+    hit = contact.hit_kind(maze, end.pose[0], before, end.movers) if info["collided"] else 0
     env.close()
     return {
         "fitness": total,
         "path_length": info["path_length"],
         "success": info["arrived"],
         "collided": info["collided"],
+        "collision": contact.KINDS[hit],
         "steps": steps,
         "terms": terms,
     }

@@ -105,9 +105,11 @@ def make_env(
     seed: int,
     sense: tuple[str, ...] | None = None,
     sensing: dict[str, Any] | None = None,
+    max_steps: int | None = None,
 ) -> Any:
     """The training env: the maze env (a list of mazes: ``RandomMazeEnv`` drawing one of them
-    at every reset) under a 1,000-step ``TimeLimit``, with episode stats."""
+    at every reset) under a ``TimeLimit`` of ``max_steps`` (1,000 by default), with episode
+    stats."""
     from gymnasium.wrappers import RecordEpisodeStatistics, TimeLimit
 
     from neatnc_mj.envs import MAX_EPISODE_STEPS, MazeEnv, RandomMazeEnv
@@ -116,7 +118,7 @@ def make_env(
         inner = RandomMazeEnv(observation, mazes=maze, sense=sense, **(sensing or {}))
     else:
         inner = MazeEnv(maze, observation, sense=sense, **(sensing or {}))
-    env = RecordEpisodeStatistics(TimeLimit(inner, MAX_EPISODE_STEPS))
+    env = RecordEpisodeStatistics(TimeLimit(inner, max_steps or MAX_EPISODE_STEPS))
     env.reset(seed=seed)
     env.action_space.seed(seed)
     return env
