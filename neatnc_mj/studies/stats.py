@@ -366,3 +366,12 @@ def compare_runs(a: Sequence[float], b: Sequence[float], seed: int = 0) -> dict[
         "permutation_p": permutation_p(a, b, seed=seed),
         "mann_whitney_p": mann_whitney_p(a, b),
     }
+
+
+def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a success rate ``k / n`` over ``n`` trials taken as independent
+    (episodes pooled: of one controller, or of several runs as if they were one)."""
+    if n < 1:
+        return math.nan, math.nan
+    ci = ss.binomtest(int(k), int(n)).proportion_ci(confidence, method="wilson")
+    return float(ci.low), float(ci.high)
