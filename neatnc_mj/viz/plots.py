@@ -153,3 +153,37 @@ def convergence_plot(
         ax.grid(alpha=0.3)
     fig.suptitle(f"{title} (line: mean over runs, band: min-max)")
     return save_png(fig, path)
+
+
+def success_bars(
+    families: Sequence[str],
+    controllers: Sequence[str],
+    rates: np.ndarray,
+    intervals: np.ndarray,
+    path: str | Path,
+    title: str,
+) -> Path:
+    """A grouped bar chart of success rates, families x controllers (``rates`` of that shape,
+    NaN where a controller has no row), with 95% intervals (``intervals``: (..., 2) low, high)
+    as error bars; written to ``path`` (PNG)."""
+    rates = np.asarray(rates, dtype=float)
+    iv = np.asarray(intervals, dtype=float)
+    nf, nc = len(families), len(controllers)
+    fig = new_figure(max(6.0, 0.75 * nf * max(nc, 1) ** 0.5 + 2.0), 4.2)
+    ax = fig.subplots()
+    width = 0.8 / max(nc, 1)
+    x = np.arange(nf)
+    for j, name in enumerate(controllers):
+        r = np.nan_to_num(rates[:, j] * 100, nan=0.0)
+        lo = np.clip(r - np.nan_to_num(iv[:, j, 0] * 100, nan=0.0), 0, None)
+        hi = np.clip(np.nan_to_num(iv[:, j, 1] * 100, nan=0.0) - r, 0, None)
+        missing = np.isnan(rates[:, j]) | np.isnan(iv[:, j]).any(-1)
+        err = np.where(missing, 0.0, np.vstack([lo, hi]))
+        ax.bar(x + (j - (nc - 1) / 2) * width, r, width, yerr=err, capsize=2, label=name)
+    ax.set_xticks(x, families, rotation=30, ha="right")
+    ax.set_ylim(0, 100)
+    ax.set_ylabel("success (%)")
+    ax.axhline(80, color="0.6", lw=0.8, ls="--")
+    ax.set_title(title)
+    ax.legend(fontsize=8, ncols=min(nc, 4), loc="upper right")
+    return save_png(fig, path)
