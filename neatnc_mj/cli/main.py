@@ -42,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _commands() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Each command's ``register``, in the order ``neatnc --help`` lists them."""
+    from neatnc_mj.cli import benchmark as cli_benchmark
     from neatnc_mj.cli import evaluate as cli_evaluate
     from neatnc_mj.cli import evolve as cli_evolve
     from neatnc_mj.cli import experiment as cli_experiment
@@ -68,6 +69,7 @@ def _commands() -> list[Callable[[argparse._SubParsersAction], None]]:
         cli_maze.register,
         cli_evaluate.register,
         cli_robustness.register,
+        cli_benchmark.register,
     ]
 
 
