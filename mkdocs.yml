@@ -33,7 +33,10 @@ nav:
       - The grid: reproduction.md
       - Fidelity: fidelity.md
       - The grid's report: experiment/report.md
-  - Generalisation and the benchmark: generalization.md
+  - Generalisation and the benchmark:
+      - Generalisation: generalization.md
+      - The benchmark suite: benchmark/README.md
+      - The baselines in the suite: benchmark/baselines.md
   - Robustness:
       - Robustness: robustness.md
       - Every point of the curves: robustness/tables.md
