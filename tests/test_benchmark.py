@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from neatnc_mj.cli.main import main
-from neatnc_mj.runs.folder import controller_info
+from neatnc_mj.algos import controller_info
 from neatnc_mj.studies import benchmark as bench
 from neatnc_mj.studies.evaluate import evaluate_run
 from neatnc_mj.task import contact

@@ -183,7 +183,7 @@ def controllers(
 ) -> list[Controller]:
     """The controllers of a request: the runs (one controller: they must be of one algorithm),
     then each algorithm by name; one-line errors for a missing run or an unknown algorithm."""
-    from neatnc_mj.runs.folder import controller_info, load_run
+    from neatnc_mj.algos import controller_info, load_run
 
     out = []
     if runs:
