@@ -1,0 +1,14 @@
+#!/bin/sh
+# The committed benchmark records (docs/benchmark/README.md): every classical baseline in the
+# full suite, one record each, then their table. Run from the repository root; an interrupted
+# run goes on where it stopped when started again.  PYTHON=.venv/bin/python sh docs/benchmark/make.sh
+set -e
+PY=${PYTHON:-python}
+ALGOS=${ALGOS:-"wall-follower bug2"}
+WITH=""
+for a in $ALGOS; do
+  "$PY" -m neatnc_mj benchmark --algo "$a" --suite full --out "docs/benchmark/$a.json" --quiet
+  WITH="$WITH --with docs/benchmark/$a.json"
+done
+# shellcheck disable=SC2086
+"$PY" -m neatnc_mj benchmark $WITH --out docs/benchmark/baselines.json
