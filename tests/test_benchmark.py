@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neatnc_mj.cli.main import main
 from neatnc_mj.algos import controller_info
+from neatnc_mj.cli.main import main
 from neatnc_mj.studies import benchmark as bench
 from neatnc_mj.studies.evaluate import evaluate_run
 from neatnc_mj.task import contact
@@ -118,6 +118,19 @@ def test_thin_walls_put_walls_on_the_even_lines() -> None:
     assert sorted(round(w.x1 - w.x0, 6) for w in m.walls)[:2] == [0.2, 0.2]
     with pytest.raises(MazeError, match="odd number"):
         import_text("****\n*PG*\n****", "even", thin=True)
+
+
+def test_maze_import_takes_thin_walls_and_generate_a_corridor(tmp_path: Path) -> None:
+    src = tmp_path / "lab.txt"
+    first = (ROOT / "neatnc_mj/studies/suites/labmaze-rooms.txt").read_text().split("# ")[1]
+    src.write_text(first.partition("\n")[2])  # the suite's first maze, without its name line
+    out = tmp_path / "lab.json"
+    assert main(["maze", "import", str(src), "--thin-walls", "--out", str(out)]) == 0
+    m = json.loads(out.read_text())
+    assert m["size"] == pytest.approx([8 * 0.2 + 7 * 1.0, 6 * 0.2 + 5 * 1.0])
+    gen = tmp_path / "n.json"
+    assert main(["maze", "generate", "--seed", "3", "--corridor", "0.5", "--out", str(gen)]) == 0
+    assert json.loads(gen.read_text())["name"] == "random@3:corridor=0.5"
 
 
 # ---------------------------------------------------------------- the step limit
