@@ -205,13 +205,13 @@ def controllers(
 def family_row(records: Sequence[dict[str, Any]], seed: int = 0) -> dict[str, Any]:
     """A family's row from the ``evaluate_run`` records of a controller's runs there: success
     K/N, its interval (over runs with several, else pooled Wilson), time-outs and collisions."""
-    from neatnc_mj.studies.stats import bootstrap_interval, wilson_interval
+    from neatnc_mj.studies.stats import bootstrap_ci, wilson_interval
 
     eps = [e for r in records for m in r["per_maze"] for e in m["runs"]]
     k, n = sum(e["success"] for e in eps), len(eps)
     per_run = [r["overall"]["success_rate"] for r in records]
     if len(records) > 1:
-        ci, how = bootstrap_interval(per_run, seed=seed), f"bootstrap over {len(records)} runs"
+        ci, how = bootstrap_ci(per_run, seed=seed), f"bootstrap over {len(records)} runs"
     else:
         ci, how = wilson_interval(k, n), "Wilson, episodes pooled"
     hits = [e.get("collision") for e in eps if e["collided"]]
