@@ -833,6 +833,40 @@ def _report_tables() -> list[list[str]]:
         return _table_blocks(out.read_text())
 
 
+BENCH = DOCS / "benchmark"
+
+
+def _baselines() -> dict:
+    from neatnc_mj.studies.benchmark import read_record
+
+    return read_record(BENCH / "baselines.json")
+
+
+def _benchmark_tables() -> list[list[str]]:
+    """The tables ``neatnc benchmark`` makes of the baselines' record."""
+    from neatnc_mj.studies.benchmark import markdown
+
+    return _table_blocks(markdown(_baselines()))
+
+
+@table("benchmark_baselines")
+def _benchmark_summary() -> str:
+    """Each baseline's success per family (Wilson 95%, pooled) and how the rest ended."""
+    rec = _baselines()
+    ctrls = rec["controllers"]
+    header = ["family", *[c["label"] for c in ctrls]]
+    rows = []
+    for f in rec["families"]:
+        cells = []
+        for c in ctrls:
+            r = c["rows"][f["name"]]
+            lo, hi = r["ci95"]
+            ends = f"{r['timeouts']} / {r['wall_hits']} / {r['mover_hits']}"
+            cells.append(f"{_pct(r['success_rate'])} [{100 * lo:.0f}, {100 * hi:.0f}]; {ends}")
+        rows.append([f["name"], *cells])
+    return _md(header, rows)
+
+
 def _table_blocks(text: str) -> list[list[str]]:
     blocks: list[list[str]] = []
     previous = ""
@@ -863,9 +897,11 @@ def _replace_blocks(text: str, blocks: list[list[str]]) -> str:
 
 WHOLE_PAGES: dict[str, Callable[[], list[list[str]]]] = {
     "docs/experiment/report.md": _report_tables,
+    "docs/benchmark/baselines.md": _benchmark_tables,
 }
-"""Pages whose every table another generator makes: here ``neatnc report`` of the grid (the
-page's provenance note is added by hand, so only its tables are regenerated)."""
+"""Pages whose every table another generator makes: ``neatnc report`` of the grid (the page's
+provenance note is added by hand, so only its tables are regenerated), ``neatnc benchmark`` of
+the baselines."""
 
 
 # The pages.

@@ -8,6 +8,7 @@ ALGOS=${ALGOS:-"wall-follower bug2"}
 WITH=""
 for a in $ALGOS; do
   "$PY" -m neatnc_mj benchmark --algo "$a" --suite full --out "docs/benchmark/$a.json" --quiet
+  rm -f "docs/benchmark/$a.md" "docs/benchmark/$a.png"  # baselines.md and .png hold them all
   WITH="$WITH --with docs/benchmark/$a.json"
 done
 # shellcheck disable=SC2086
