@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -150,7 +151,7 @@ def _text_mazes(name: str, seeds: list[int]) -> list[Maze]:
     from neatnc_mj.world.mazeimport import import_text
 
     entries: dict[int, tuple[str, str]] = {}  # seed -> (maze name, text)
-    for part in _data(name).split("# ")[1:]:
+    for part in re.split(r"^# ", _data(name), flags=re.M)[1:]:  # a "# NAME@SEED" line each
         head, _, text = part.partition("\n")
         entries[int(head.strip().rpartition("@")[2])] = (head.strip(), text)
     missing = [s for s in seeds if s not in entries]
