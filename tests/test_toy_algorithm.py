@@ -1,6 +1,6 @@
 """A toy algorithm registered from here, with a family and a driver of its own, works with
-``evaluate``, ``experiment``, ``report`` and ``render`` without touching another module: the
-commands ask the registry's drivers, never a family's name."""
+``evaluate``, ``benchmark``, ``experiment``, ``report`` and ``render`` without touching another
+module: the commands ask the registry's drivers, never a family's name."""
 
 from __future__ import annotations
 
@@ -85,3 +85,17 @@ def test_a_sweep_of_the_toy_reports_and_renders(toy: registry.Algorithm, tmp_pat
     png = tmp_path / "map.png"
     assert main(["render", str(run), "--out", str(png), "--quiet"]) == 0
     assert png.stat().st_size > 1000
+
+
+def test_the_benchmark_runs_the_toy_beside_a_built_in(
+    toy: registry.Algorithm, tmp_path: Path
+) -> None:
+    out = tmp_path / "bench.json"
+    args = ["benchmark", "--algo", NAME, "--algo", "wall-follower", "--suite", "quick"]
+    assert main([*args, "--families", "default", "--out", str(out), "--quiet"]) == 0
+    record = json.loads(out.read_text())
+    text = json.dumps(record)
+    assert NAME in text and "wall-follower" in text
+    assert (tmp_path / "bench.md").is_file() and "Toy circler" in (
+        tmp_path / "bench.md"
+    ).read_text()
