@@ -96,6 +96,4 @@ def test_the_benchmark_runs_the_toy_beside_a_built_in(
     record = json.loads(out.read_text())
     text = json.dumps(record)
     assert NAME in text and "wall-follower" in text
-    assert (tmp_path / "bench.md").is_file() and "Toy circler" in (
-        tmp_path / "bench.md"
-    ).read_text()
+    assert NAME in (tmp_path / "bench.md").read_text() and (tmp_path / "bench.png").is_file()
