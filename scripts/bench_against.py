@@ -8,7 +8,10 @@ goes first alternates too). It checks that both give the same observations and r
 bit, and prints the median over the rounds of the block-time ratio this / REV (below 1: this
 checkout is faster), with quartiles:
 
-    python scripts/bench_against.py HEAD --env vec --maze smaze --rounds 200
+    python scripts/bench_against.py HEAD --env vec --maze smaze --rounds 200 [--record]
+
+``--record`` writes ``docs/performance/records/against-REV-ENV-MAZE-N.json``
+(``scripts/bench_record.py``).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from bench_record import Recorder, add_flags
 
 ROOT = Path(__file__).resolve().parent.parent
 OTHER = "neatnc_mj_other"
@@ -94,7 +98,9 @@ def main() -> None:
     p.add_argument("--n", type=int, default=8, help="robots of the vector env")
     p.add_argument("--rounds", type=int, default=200)
     p.add_argument("--block", type=int, default=60, help="env steps per block")
+    add_flags(p, "against-REV-ENV-MAZE-N")
     a = p.parse_args()
+    rec = Recorder(a, "bench_against.py", f"against-{a.rev}-{a.env}-{a.maze}-{a.n}")
     warnings.filterwarnings("ignore")  # both versions register the same Gymnasium ids
     with tempfile.TemporaryDirectory() as tmp:
         export(a.rev, Path(tmp))
@@ -119,6 +125,26 @@ def main() -> None:
         f"time: this checkout / {a.rev} = {statistics.median(ratio):.4f} (quartiles "
         f"{q1:.4f}-{q3:.4f}); {per['neatnc_mj']:.0f} against {per[OTHER]:.0f} us a step; "
         "the same observations and rewards bit for bit"
+    )
+    rev = subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", a.rev], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    rec.write(
+        {
+            "rev": a.rev,
+            "rev_commit": rev,
+            "env": a.env,
+            "maze": a.maze,
+            "observation": a.observation,
+            "n": a.n,
+            "rounds": a.rounds,
+            "block": a.block,
+            "ratio": statistics.median(ratio),
+            "quartiles": [q1, q3],
+            "us_per_step_rev": per[OTHER],
+            "us_per_step_this": per["neatnc_mj"],
+            "identical": True,
+        }
     )
 
 

@@ -10,7 +10,9 @@ a shared VM shows from second to second, falls on every case of a round alike); 
 process's CPU time, and each ratio is the median over the rounds of the case's rate against
 the physics' rate in the same round:
 
-    python scripts/bench_env.py --maze smaze --steps 30000 --block 500
+    python scripts/bench_env.py --maze smaze --steps 30000 --block 480 [--record]
+
+``--record`` writes ``docs/performance/records/env-MAZE.json`` (``scripts/bench_record.py``).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from collections.abc import Callable
 import gymnasium as gym
 import mujoco
 import numpy as np
+from bench_record import Recorder, add_flags
 
 import neatnc_mj  # noqa: F401  (registers the ids)
 from neatnc_mj.envs import MazeEnv
@@ -188,7 +191,9 @@ def main() -> None:
         metavar="SPEC",
         help="also time the cells envs under these perturbations (e.g. default): their cost",
     )
+    add_flags(p, "env-MAZE")
     a = p.parse_args()
+    rec = Recorder(a, "bench_env.py", f"env-{a.maze}")
     if a.block < VEC_ENVS or a.block % VEC_ENVS or a.steps < a.block:
         p.error(f"--block must be a multiple of {VEC_ENVS} and at most --steps")
     env_id = ids[a.maze]
@@ -224,6 +229,8 @@ def main() -> None:
     )
     rate = a.block / statistics.median(phys)
     print(f"{'physics (bare mj_step)':28s} {rate:9,.0f} control steps/s")
+    out: dict = {"maze": a.maze, "rounds": rounds, "block": a.block, "physics_steps_per_s": rate}
+    out["cases"] = []
     for k, v in took.items():
         ratio = statistics.median(p / t for t, p in zip(v, phys, strict=True))
         q1, _, q3 = statistics.quantiles([p / t for t, p in zip(v, phys, strict=True)], n=4)
@@ -231,6 +238,15 @@ def main() -> None:
         mark = "ok" if ratio >= target else f"below {target}"
         if k.startswith("Simulator"):
             mark = "no env layer: the vector envs' floor"
+        out["cases"].append(
+            {
+                "case": k,
+                "steps_per_s": a.block / statistics.median(v),
+                "ratio": ratio,
+                "quartiles": [q1, q3],
+                "target": None if k.startswith("Simulator") else target,
+            }
+        )
         print(
             f"{k:28s} {a.block / statistics.median(v):9,.0f} steps/s = {ratio:4.2f} x physics "
             f"(quartiles {q1:.2f}-{q3:.2f}; {mark})"
@@ -240,6 +256,13 @@ def main() -> None:
         us = {k: v / n * 1e6 for k, v in split.items() if k != "steps"}
         bare = statistics.median(phys) / a.block * 1e6
         rest = us["step_s"] - us["physics_s"] - us["sensing_s"]
+        out["breakdown_us"] = {
+            "step": us["step_s"],
+            "physics": us["physics_s"],
+            "sensing": us["sensing_s"],
+            "rest": rest,
+            "bare": bare,
+        }
         print(
             f"one cells env's step, {us['step_s']:.0f} us (wall clock inside, CPU time around): "
             f"its physics calls {us['physics_s']:.0f} us (bare mj_step replaying the same "
@@ -250,6 +273,7 @@ def main() -> None:
     if a.perturb:
         print("perturbed rows: against the nominal physics, so their ratio counts the noise, the")
         print("delay and the episode's model as well as the sensing")
+    rec.write(out)
 
 
 if __name__ == "__main__":

@@ -4,15 +4,20 @@ Runs, in a child process with an empty ``NUMBA_CACHE_DIR``, what a new user's fi
 touches: the one-robot env and SB3's vector env of 4 robots, cells and radar, in the S maze and
 the dynamic maze, and a 5-agent simulator; then the same again with the cache now filled:
 
-    python scripts/bench_first_use.py
+    python scripts/bench_first_use.py [--record]
+
+``--record`` writes ``docs/performance/records/first-use.json`` (``scripts/bench_record.py``).
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import subprocess
 import sys
 import tempfile
+
+from bench_record import Recorder, add_flags
 
 CHILD = """
 import time
@@ -44,14 +49,23 @@ print(f"{t1 - t0:.1f} {time.perf_counter() - t1:.1f}")
 
 
 def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_flags(p, "first-use")
+    rec = Recorder(p.parse_args(), "bench_first_use.py", "first-use")
+    got = {}
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        for label in ("empty cache (a fresh checkout)", "filled cache (every later run)"):
+        for key, label in (
+            ("empty", "empty cache (a fresh checkout)"),
+            ("filled", "filled cache (every later run)"),
+        ):
             out = subprocess.run(
                 [sys.executable, "-c", CHILD], env=env, capture_output=True, text=True, check=True
             )
             imp, use = out.stdout.split()
             print(f"{label:32s} import {imp} s, first steps {use} s")
+            got[key] = {"import_s": float(imp), "first_steps_s": float(use)}
+    rec.write(got)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,9 @@
 """Frames per second of the renderer (one robot; as videos draw, with MSAA, with shadows) and the
 time to make the MP4 of a 1,000-step episode (trail, panel and H.264 encoding included), one run.
 
-python scripts/bench_render.py --maze smaze --width 640 --height 480 --frames 200
+python scripts/bench_render.py --maze smaze --width 640 --height 480 --frames 200 [--record]
+
+``--record`` writes ``docs/performance/records/render-MAZE-WxH.json`` (``scripts/bench_record.py``).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_record import Recorder, add_flags
 
 from neatnc_mj.task.episode import Trace
 from neatnc_mj.viz import render as R
@@ -80,7 +83,9 @@ def main() -> None:
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
     p.add_argument("--frames", type=int, default=200, help="frames to time in each fps test")
+    add_flags(p, "render-MAZE-WxH")
     a = p.parse_args()
+    rec = Recorder(a, "bench_render.py", f"render-{a.maze}-{a.width}x{a.height}")
     maze = resolve_maze(a.maze)
     trace = synthetic_trace(maze, EPISODE)
     with R.MazeRenderer(maze, width=a.width, height=a.height) as r:
@@ -106,6 +111,19 @@ def main() -> None:
     print(
         f"1,000-step MP4     : {t_video:7.1f} s = {n / t_video:.1f} frames/s, the default video "
         f"(trail, panel, H.264 at 10 fps), {size / 1e6:.2f} MB"
+    )
+
+    rec.write(
+        {
+            "maze": maze.name,
+            "width": a.width,
+            "height": a.height,
+            "frames": a.frames,
+            "mujoco_gl": os.environ.get("MUJOCO_GL", ""),
+            "gl_renderer": gl,
+            "fps": {"video": plain, "msaa": smooth, "shadows": shadow},
+            "video": {"frames": n, "seconds": t_video, "bytes": size},
+        }
     )
 
 

@@ -13,7 +13,9 @@ Both are divided by the number of running agents, so the figures are per agent-s
 ratio is measured in the same process. ``--observe`` chooses what is sensed: ``cells`` (NEAT-NC,
 where the model matters), ``radar`` (NEAT, PPO) or both.
 
-    .venv/bin/python scripts/bench_sensing.py --agents 50 --steps 200 --seed 0
+    .venv/bin/python scripts/bench_sensing.py --agents 50 --steps 200 --seed 0 [--record]
+
+``--record`` writes ``docs/performance/records/sensing-OBSERVE.json`` (``scripts/bench_record.py``).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import argparse
 import time
 
 import numpy as np
+from bench_record import Recorder, add_flags
 
 from neatnc_mj.physics.simulator import Simulator
 from neatnc_mj.world.maze import PAPER_MAZES, paper_maze
@@ -71,8 +74,10 @@ def main() -> None:
         default="cells",
         help="what the simulator senses: cells (NEAT-NC), radar (NEAT, PPO) or cells,radar",
     )
+    add_flags(ap, "sensing-OBSERVE")
     args = ap.parse_args()
     observe = tuple(args.observe.split(","))
+    rec = Recorder(args, "bench_sensing.py", f"sensing-{'-'.join(observe)}")
     models = args.cells.split(",") if "cells" in observe else ["-"]
     print(
         f"us per agent-step ({args.agents} agents, {args.steps} steps, seed {args.seed}, "
@@ -84,15 +89,27 @@ def main() -> None:
         + " ".join(f"{c:>9s}" for c in cols)
         + "  sense/phys"
     )
+    rows = []
     for name in PAPER_MAZES:
         for model in models:
             cells = "spine" if model == "-" else model
+            bench(name, 2, 3, args.seed, cells, observe)  # warm up: kernels from numba's cache
             r = bench(name, args.agents, args.steps, args.seed, cells, observe)
+            rows.append(
+                {
+                    "maze": name,
+                    "cells": model,
+                    **{f"{k}_us": r[k] for k in cols},
+                    "agent_steps": r["agent_steps"],
+                    "ratio": r["sensing"] / r["physics"],
+                }
+            )
             vals = " ".join(f"{r[c]:9.1f}" for c in cols)
             print(
                 f"{name:8s} {model:22s} {r['agent_steps']:11d} {vals}  "
                 f"{r['sensing'] / r['physics']:10.2f}"
             )
+    rec.write({"agents": args.agents, "steps": args.steps, "observe": list(observe), "rows": rows})
 
 
 if __name__ == "__main__":
