@@ -75,6 +75,10 @@ class Recorder:
         self.t0, self.busy0 = time.monotonic(), _busy()
         self.load0 = os.getloadavg()
 
+    def _code(self) -> list[str]:
+        """What the measurement ran: the package, the script and this module."""
+        return ["neatnc_mj", f"scripts/{self.script}", "scripts/bench_record.py"]
+
     def write(self, results: dict[str, Any]) -> Path | None:
         if self.path is None:
             return None
@@ -86,12 +90,10 @@ class Recorder:
             others = round(max(0.0, d_busy - d_own) / elapsed, 2)
         rec = {
             "script": f"scripts/{self.script}",
-            "command": shlex.join(["python", f"scripts/{self.script}", *sys.argv[1:]]),
+            "command": shlex.join(["python", f"scripts/{self.script}", *_argv()]),
             "args": {k: v for k, v in vars(self.args).items() if k not in ("record", "note")},
             "commit": _git("rev-parse", "HEAD"),
-            "changed_since_commit": bool(
-                _git("status", "--porcelain", "--", "neatnc_mj", "scripts")
-            ),
+            "changed_since_commit": bool(_git("status", "--porcelain", "--", *self._code())),
             "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
             "machine": {
                 "cpus": os.cpu_count(),
@@ -111,6 +113,17 @@ class Recorder:
         write_json(self.path, rec)
         print(f"record: {self.path}")
         return self.path
+
+
+def _argv() -> list[str]:
+    """The script's arguments without ``--note`` (the record holds it apart)."""
+    out, it = [], iter(sys.argv[1:])
+    for arg in it:
+        if arg == "--note":
+            next(it, None)
+        elif not arg.startswith("--note="):
+            out.append(arg)
+    return out
 
 
 def _git(*args: str) -> str:
