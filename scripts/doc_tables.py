@@ -819,6 +819,251 @@ def route_table() -> str:
     return _lever_rows(["neat-nc-geo-r", "neat-nc-geo-wary2-0.6", "neat-nc-geo-m3"], S5)
 
 
+# Performance (``scripts/bench_*.py --record``: a JSON a measurement, ``bench_record.py``).
+
+PERF = DOCS / "performance" / "records"
+
+
+def _perf(name: str) -> dict:
+    return json.loads((PERF / f"{name}.json").read_text())
+
+
+def _cmd(rec: dict, again: bool = False) -> str:
+    """The record's command (``again``: a later row of the same record, "the same")."""
+    return "the same" if again else f"`{rec['command']}`"
+
+
+def _others(rec: dict) -> str:
+    """The CPU the machine's other processes used while the record was measured."""
+    cores = rec["load"]["others_cpu_cores"]
+    return "—" if cores is None else f"{cores:.1f} of {rec['machine']['cpus']}"
+
+
+def _span(xs: Sequence[float], fmt: str = "{:.2f}") -> str:
+    lo, hi = fmt.format(min(xs)), fmt.format(max(xs))
+    return lo if lo == hi else f"{lo}-{hi}"
+
+
+def _provenance(recs: Sequence[dict]) -> str:
+    """The line above a performance table: its records, where and when they were measured."""
+    names = ", ".join(f"`{Path(r['path']).name}`" for r in recs)
+    commits = ", ".join(sorted({f"`{r['commit'][:7]}`" for r in recs}))
+    dates = ", ".join(sorted({r["date"][:10] for r in recs}))
+    machines = sorted({f"{r['machine']['cpus']} cores, {r['machine']['platform']}" for r in recs})
+    changed = " (with uncommitted changes)" if any(r["changed_since_commit"] for r in recs) else ""
+    return (
+        f"Records {names} under `docs/performance/records/`: measured at {commits}{changed} on "
+        f"{dates}, {'; '.join(machines)}.\n\n"
+    )
+
+
+def _perf_recs(*names: str) -> list[dict]:
+    return [{**_perf(n), "path": f"{n}.json"} for n in names]
+
+
+@table("perf_sim")
+def perf_sim() -> str:
+    """The simulator against bare ``mj_step``, its sensing per agent-step, and first use."""
+    sim, cells, radar, first = recs = _perf_recs(
+        "sim-dynamic", "sensing-cells", "sensing-radar", "first-use"
+    )
+    lines = []
+    res = sim["results"]
+    for i, r in enumerate(res["runs"]):
+        lines.append(
+            [
+                f"simulator, {res['agents']} agents, {res['maze']} maze, {r['threads']} rollout "
+                f"thread{'s' if r['threads'] > 1 else ''}",
+                f"**{r['ratio']:.2f} x** the physics ({r['substeps']} x bare `mj_step`) in CPU "
+                f"time (median of {r['rounds']} alternating rounds, quartiles "
+                f"{r['quartiles'][0]:.2f}-{r['quartiles'][1]:.2f}); wall clock "
+                f"{_n(r['simulator_steps_per_s'])} agent control steps/s against "
+                f"{_n(r['bare_steps_per_s'])} bare",
+                _others(sim),
+                _cmd(sim, i > 0),
+            ]
+        )
+    for rec, what in ((cells, "cells"), (radar, "radar (NEAT, PPO)")):
+        rows = rec["results"]["rows"]
+        for i, model in enumerate(dict.fromkeys(r["cells"] for r in rows)):
+            rs = [r for r in rows if r["cells"] == model]
+            label = f"`{model}` border cells" if model != "-" else what
+            lines.append(
+                [
+                    f"sensing per agent-step (pose, contact check, {label}), "
+                    f"{rec['results']['agents']} agents, the three mazes",
+                    f"**{_span([r['ratio'] for r in rs])} x** the physics of the same run "
+                    f"({_span([r['sensing_us'] for r in rs], '{:.1f}')} us against "
+                    f"{_span([r['physics_us'] for r in rs], '{:.0f}')} us)",
+                    _others(rec),
+                    _cmd(rec, i > 0),
+                ]
+            )
+    e, f = first["results"]["empty"], first["results"]["filled"]
+    lines.append(
+        [
+            "first use in a fresh checkout: numba compiling the kernels into its on-disk cache "
+            "(the first steps of one env and a 4-robot vector env, cells and radar, S and "
+            "dynamic mazes, and a 5-agent simulator)",
+            f"**{e['first_steps_s']:.1f} s** with the cache empty, {f['first_steps_s']:.1f} s "
+            f"with it filled (the imports before them: {e['import_s']:.1f} s, "
+            f"{f['import_s']:.1f} s)",
+            _others(first),
+            _cmd(first),
+        ]
+    )
+    return _provenance(recs) + _md(
+        ["what", "figure", "other processes (CPU cores)", "command"], lines
+    )
+
+
+ENV_TARGETS = {"gym.make,": 0.67, "gym.make_vec": 0.9, "MazeVecEnv": 0.9}
+
+
+@table("perf_env")
+def perf_env() -> str:
+    """The Gymnasium envs' rates as a fraction of their own physics (``bench_env.py``)."""
+    (rec,) = _perf_recs("env-smaze")
+    res = rec["results"]
+    lines = []
+    for c in res["cases"]:
+        name, _, extra = c["case"].partition(", ")
+        name = f"bare `{name[: -len(' alone')]}`" if name.endswith(" alone") else f"`{name}`"
+        what = f"{name}, {extra}".replace(", default", ', `perturb="default"`')
+        target = "the floor (no env layer)" if c["target"] is None else f"{c['target']:g}"
+        lines.append(
+            [
+                what,
+                _n(c["steps_per_s"]),
+                f"**{c['ratio']:.2f}**",
+                f"{c['quartiles'][0]:.2f}-{c['quartiles'][1]:.2f}",
+                target,
+            ]
+        )
+    head = (
+        f"Maze {res['maze']}, random actions, {res['rounds']} rounds of {res['block']} "
+        f"robot-steps a case, CPU time; bare `mj_step` replaying the same episodes "
+        f"{_n(res['physics_steps_per_s'])} control steps/s; other processes used "
+        f"{_others(rec)} CPU cores meanwhile; {_cmd(rec)}.\n\n"
+    )
+    return (
+        _provenance([rec])
+        + head
+        + _md(
+            [
+                "env, observation",
+                "steps/s (CPU time)",
+                "x physics (median over rounds)",
+                "quartiles",
+                "issue 27's target",
+            ],
+            lines,
+        )  # fmt: skip
+    )
+
+
+AGAINST = ("c4b11e4-vec-smaze-8", "c4b11e4-vector-smaze-8", "c4b11e4-one-smaze-8",
+           "c4b11e4-vec-dynamic-50")  # fmt: skip
+
+
+@table("perf_against")
+def perf_against() -> str:
+    """This version's env step against an earlier revision's, paired (``bench_against.py``)."""
+    recs = _perf_recs(*(f"against-{n}" for n in AGAINST))
+    lines = []
+    for rec in recs:
+        r = rec["results"]
+        env = {"vec": f"`MazeVecEnv({r['n']})`", "vector": f"`gym.make_vec({r['n']})`",
+               "one": "one `gym.make` env"}[r["env"]]  # fmt: skip
+        lines.append(
+            [
+                f"{env}, {r['maze']}, {r['observation']}, against `{r['rev_commit'][:7]}`",
+                f"**{r['ratio']:.3f}**",
+                f"{r['quartiles'][0]:.3f}-{r['quartiles'][1]:.3f}",
+                f"{r['us_per_step_this']:,.0f} against {r['us_per_step_rev']:,.0f}",
+                f"{r['rounds']} of {r['block']} steps",
+                "yes" if r["identical"] else "no",
+                _others(rec),
+                _cmd(rec),
+            ]
+        )
+    return _provenance(recs) + _md(
+        [
+            "env", "time a step, this / earlier (median over rounds)", "quartiles",
+            "us a step", "rounds", "same observations and rewards", "other processes (CPU cores)",
+            "command",
+        ],
+        lines,
+    )  # fmt: skip
+
+
+@table("perf_ppo")
+def perf_ppo() -> str:
+    """Env steps alone and PPO training steps per second, and torch's threads (``bench_ppo.py``)."""
+    rec, threads = recs = _perf_recs("ppo-smaze", "ppo-threads-smaze")
+    r = rec["results"]
+    lines = []
+    for n, rate in sorted(r["env_steps_per_s"].items(), key=lambda kv: int(kv[0])):
+        env = "`MazeEnv`" if n == "1" else f"`MazeVecEnv({n})`"
+        lines.append([f"{env} alone, random actions, maze {r['maze']}", f"{_n(rate)} steps/s",
+                      _others(rec), _cmd(rec, bool(lines))])  # fmt: skip
+    for t in r["training"]:
+        rate = t["steps_per_s"]
+        lines.append(
+            [
+                f"PPO training, paper settings, {t['envs']} env{'s' if t['envs'] > 1 else ''}, "
+                f"{t['agent_steps']:,} steps",
+                f"{_n(rate)} steps/s: 500,000 steps in {_n(500_000 / rate)} s against 1,489 s "
+                f"in the paper (**{rate / r['paper_steps_per_s']:.1f} x**)",
+                _others(rec),
+                _cmd(rec, True),
+            ]
+        )
+    th = threads["results"]
+    lines.append(
+        [
+            f"torch threads for PPO's update, {th['envs']} envs, {th['train_steps']:,} steps",
+            ", ".join(
+                f"{x['threads']} thread{'s' if x['threads'] > 1 else ''} {x['seconds']:.1f} s"
+                for x in th["runs"]
+            ),
+            _others(threads),
+            _cmd(threads),
+        ]
+    )
+    return _provenance(recs) + _md(
+        ["what (wall clock)", "figure", "other processes (CPU cores)", "command"], lines
+    )
+
+
+@table("perf_render")
+def perf_render() -> str:
+    """Frames per second of the renderer and a 1,000-step MP4 (``bench_render.py``)."""
+    (rec,) = recs = _perf_recs("render-smaze-640x480")
+    r = rec["results"]
+    fps, v = r["fps"], r["video"]
+    size = f"{r['width']} x {r['height']}"
+    lines = [
+        [
+            f"rendering {size}, `MUJOCO_GL={r['mujoco_gl']}`, {r['gl_renderer']}",
+            f"{fps['video']:.0f} frames/s as videos draw (no MSAA), {fps['msaa']:.0f} with 4x "
+            f"MSAA (maps), {fps['shadows']:.0f} with shadows",
+            _others(rec),
+            _cmd(rec),
+        ],
+        [
+            f"a {v['frames']:,}-step MP4 (trail, panel, H.264), {size}",
+            f"{v['seconds']:.1f} s ({v['frames'] / v['seconds']:.0f} frames/s), "
+            f"{v['bytes'] / 1e6:.2f} MB",
+            _others(rec),
+            _cmd(rec, True),
+        ],
+    ]
+    return _provenance(recs) + _md(
+        ["what (wall clock)", "figure", "other processes (CPU cores)", "command"], lines
+    )
+
+
 # Pages another generator writes whole, with prose added by hand: their tables are compared.
 
 
