@@ -33,28 +33,39 @@ class Algorithm:
     family: str
     """``neat`` (evolved networks), ``ppo`` (a trained policy) or ``classical`` (no training)."""
     observation: str
-    """``cells`` or ``radar`` (``episode.OBSERVATIONS``); PPO's comes from its run."""
+    """``cells``, ``radar`` or ``radar+pose`` (``episode.OBSERVATIONS``); PPO's comes from its
+    run."""
     summary: str
     config: str | None = None
     """The shipped neat-python INI (``neat`` family)."""
     n_inputs: int | None = None
     """Inputs of the evolved networks (``neat`` family)."""
     controller: str | None = None
-    """The ``neatnc_mj.algos.classical.controllers`` class that drives the robot (``classical``
-    family)."""
+    """The class that drives the robot (``classical`` family): a name in
+    ``neatnc_mj.algos.classical.controllers``, or ``module.Class`` of another module there."""
+    uses_map: bool = False
+    """Whether the controller is handed the maze (a navigation stack's known map); the mapless
+    ones are not."""
 
     @property
     def trains(self) -> bool:
         return self.family != "classical"
 
-    def make_controller(self) -> Any:
-        """A fresh controller for one episode (``classical`` family)."""
+    def make_controller(self, maze: Any = None) -> Any:
+        """A fresh controller for one episode (``classical`` family); one that ``uses_map`` is
+        handed ``maze``."""
         if self.controller is None:
             raise AlgorithmError(f"{self.name} is trained, not written: load its run instead")
-        from neatnc_mj.algos.classical import controllers as classical
+        import importlib
 
-        factory: Callable[[], Any] = getattr(classical, self.controller).fresh
-        return factory()
+        module, _, cls = self.controller.rpartition(".")
+        classical = importlib.import_module(f"neatnc_mj.algos.classical.{module or 'controllers'}")
+        factory: Callable[..., Any] = getattr(classical, cls).fresh
+        if not self.uses_map:
+            return factory()
+        if maze is None:
+            raise AlgorithmError(f"{self.name} drives on the known maze: it needs the maze")
+        return factory(maze)
 
 
 REGISTRY: dict[str, Algorithm] = {

@@ -16,7 +16,23 @@ from neatnc_mj.task.popnet import PopulationNet, supported
 from neatnc_mj.world.maze import Maze
 from neatnc_mj.world.robot import RADAR_RANGE
 
-OBSERVATIONS = ("cells", "radar")
+OBSERVATIONS = ("cells", "radar", "radar+pose")
+"""What a policy reads: a ``State`` field (``cells``, ``radar``) or ``radar+pose``
+(``observe``)."""
+SENSES = {"cells": ("cells",), "radar": ("radar",), "radar+pose": ("radar",)}
+"""What the simulator must measure for each observation."""
+POSE_INPUTS = 13
+"""Length of a ``radar+pose`` observation: the 8 radar readings, x, y, heading, goal x, goal y."""
+
+
+def observe(state: State, observation: str, goal: np.ndarray) -> np.ndarray:
+    """Every agent's observation (n, d): a ``State`` field, or for ``radar+pose`` the radar
+    readings, the pose (m, rad) and the goal (m), side by side (the written controllers that
+    navigate by the pose: ``neatnc_mj.algos.classical``)."""
+    if observation != "radar+pose":
+        return getattr(state, observation)
+    n = len(state.pose)
+    return np.hstack([state.radar, state.pose, np.broadcast_to(goal, (n, 2))])
 
 
 class Policy(Protocol):
@@ -198,7 +214,7 @@ class Episode:
         if not len(idx) or self.t >= self.max_steps:
             return False
         self.t = t = self.t + 1
-        obs = getattr(state, self.observation)
+        obs = observe(state, self.observation, self.goal)
         actions = self._actions
         actions[:] = 0.0
         if self.batch is not None:
@@ -347,7 +363,8 @@ def evaluate(
     ``radar_range``, ``motion`` and ``perturb`` as ``Simulator``'s; ``perturb_seed`` seeds the
     episode's perturbations, by default 0)."""
     options = dict(zip(SIM_OPTIONS, (cells, radar_range, motion, perturb), strict=True))
-    with Simulator(maze, len(policies), observe=(observation,), **options) as sim:
+    sense = SENSES.get(observation, (observation,))
+    with Simulator(maze, len(policies), observe=sense, **options) as sim:
         return run_episode(
             sim,
             policies,

@@ -51,7 +51,7 @@ def drive(
     a = algorithms.get(algo, ("classical",), "classical controller")
     return evaluate(
         maze,
-        [a.make_controller()],
+        [a.make_controller(maze)],
         a.observation,
         reset_phases(maze, seed),
         record=(0,) if record else (),
