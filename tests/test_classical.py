@@ -33,7 +33,10 @@ def test_every_caller_takes_its_names_from_the_registry() -> None:
     assert tuple(evolve.ALGOS) == algorithms.names("neat") == ("neat-nc", "neat")
     assert experiment.ALGO_NAMES == stats.ALGO_ORDER == algorithms.names()
     assert report.ALGO_LABELS["wall-follower"] == "wall follower"
-    assert algorithms.names("classical") == ("wall-follower", "bug2")
+    assert algorithms.names("classical") == (
+        "wall-follower", "bug2", "wall-follower-radar", "wall-follower-radar-left", "bug2-radar",
+        "bug2-radar-left", "dwa",
+    )  # fmt: skip
     labels = [a.label for a in algorithms.REGISTRY.values()]
     assert len(set(labels)) == len(labels)
     for a in algorithms.REGISTRY.values():

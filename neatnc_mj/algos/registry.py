@@ -90,6 +90,34 @@ REGISTRY: dict[str, Algorithm] = {
             "at the goal's bearing, round walls by the right hand, leaving them by the Pledge rule",
             controller="Bug2",
         ),
+        Algorithm(
+            "wall-follower-radar", "radar wall follower", "classical", "radar+pose",
+            "right-hand wall following at a distance on the 8 ranges, a mover guard, at the goal "
+            "once it is within 1 m and clear",
+            controller="radar.RadarWallFollower",
+        ),
+        Algorithm(
+            "wall-follower-radar-left", "radar wall follower (left)", "classical", "radar+pose",
+            "the radar wall follower by the left hand",
+            controller="radar.RadarWallFollowerLeft",
+        ),
+        Algorithm(
+            "bug2-radar", "radar Bug2", "classical", "radar+pose",
+            "Bug2 on the pose and goal (the M-line), obstacles rounded by the radar wall follower "
+            "(right hand)",
+            controller="radar.RadarBug2",
+        ),
+        Algorithm(
+            "bug2-radar-left", "radar Bug2 (left)", "classical", "radar+pose",
+            "radar Bug2 rounding obstacles by the left hand",
+            controller="radar.RadarBug2Left",
+        ),
+        Algorithm(
+            "dwa", "route + DWA", "classical", "radar+pose",
+            "a global route on the known maze (geodesic field) and a Dynamic Window Approach on "
+            "the radar: the navigation-stack reference, with a map",
+            controller="dwa.DWA", uses_map=True,
+        ),
     )
 }  # fmt: skip
 
