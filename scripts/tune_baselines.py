@@ -45,12 +45,25 @@ CONTROLLERS: dict[str, tuple[type, Callable[[Any, Maze], Any]]] = {
 
 def with_values(params: Any, values: dict[str, float]) -> Any:
     """``params`` with ``values`` (``NAME`` or ``guard.NAME``) replaced."""
-    top = {k: v for k, v in values.items() if "." not in k}
+    top: dict[str, Any] = {}
     for k, v in values.items():
         if "." in k:
             sub, name = k.split(".", 1)
-            top[sub] = dataclasses.replace(top.get(sub, getattr(params, sub)), **{name: v})
+            inner = top.get(sub, getattr(params, sub))
+            top[sub] = dataclasses.replace(inner, **{name: _typed(inner, name, v)})
+        else:
+            top[k] = _typed(params, k, v)
     return dataclasses.replace(params, **top)
+
+
+def _typed(params: Any, name: str, v: float) -> Any:
+    """``v`` as the type of the field ``name`` of ``params`` (an int field takes an int)."""
+    if not hasattr(params, name):
+        raise SystemExit(f"{type(params).__name__} has no field {name!r}")
+    default = getattr(params, name)
+    if isinstance(default, bool):
+        return bool(v)
+    return int(v) if isinstance(default, int) else v
 
 
 def score(make: Callable[[Maze], Any], mazes: list[Maze], steps: int) -> dict[str, Any]:

@@ -61,7 +61,7 @@ class DWAParams:
     memory: int = 10
     """Steps of radar hits kept as obstacle points."""
     guard: GuardParams | None = field(default_factory=GuardParams)
-    """The mover guard, or None for none."""
+    """The mover guard (stop while something closes in ahead), or None for none."""
 
 
 class DWA:
@@ -135,7 +135,7 @@ class DWA:
         else:
             d = np.full(len(v), np.inf)
         clear = d - RADIUS
-        ok = (clear > p.margin) | (v == 0.0)
+        ok = (clear > p.margin) | (v == 0.0)  # a round robot turning on the spot hits nothing
         left = self.field(np.stack([px[:, -1], py[:, -1]], -1))
         cost = p.route * left + p.clearance / np.maximum(clear, 1e-3) + p.speed * (V_MAX - v)
         cost = np.where(ok, cost, np.inf)

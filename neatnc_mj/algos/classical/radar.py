@@ -23,6 +23,7 @@ and waits while it is in front, and turns away from anything within ``GuardParam
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -124,6 +125,16 @@ class GuardParams:
     """Below this translation (m a step) and ``still_turn`` the robot counts as standing."""
     still_turn: float = 0.005
     """(rad a step)."""
+    memory: int = 10
+    """With ``memory`` > 0 the guard also compares each hit with the free space the rays of
+    the last ``memory`` steps saw (in the world frame, by the pose): a hit where a ray saw
+    nothing moments ago is something that moved there, whatever the robot did meanwhile."""
+    tolerance: float = 0.01
+    """How near (m) a point behind a hit must lie to a ray's free stretch to count as in it."""
+    depth: float = 0.05
+    """How far (m) behind the hit that point lies."""
+    end: float = 0.05
+    """A free stretch counts short of its ray's hit by this (m)."""
 
 
 class MoverGuard:
@@ -135,6 +146,8 @@ class MoverGuard:
         self.waiting = 0
         self.moving = np.zeros(N_RADAR, dtype=bool)
         """The rays that saw something moving at the last step."""
+        self.free: deque[np.ndarray] = deque(maxlen=max(1, p.memory))
+        """The free stretches of the last scans: rows of origin x, y, direction x, y, length."""
 
     def update(self, s: Scan) -> None:
         """Compare ``s`` with the previous scan. A static surface's range changes by exactly
@@ -167,10 +180,33 @@ class MoverGuard:
                 & (excess < p.jump)
                 & (s.ranges < p.reach)
             )
+        if p.memory:
+            self.moving |= self._carved(s)
         if (self.moving & ahead_of(p.front)).any():
             self.waiting = p.wait
         elif self.waiting:
             self.waiting -= 1
+
+    def _carved(self, s: Scan) -> np.ndarray:
+        """The rays whose hit lies in free space that a ray of the last scans saw through."""
+        p = self.p
+        a = ANGLES + s.pose[2]
+        dirs = np.column_stack([np.cos(a), np.sin(a)])
+        reach = np.where(np.isfinite(s.ranges), s.ranges, RADAR_RANGE)
+        out = np.zeros(N_RADAR, dtype=bool)
+        if self.free:
+            seg = np.vstack(self.free)
+            hit = np.isfinite(s.ranges) & (s.ranges < p.reach)
+            # a point ``depth`` behind each hit: inside whatever was hit, so that a ray that
+            # grazed a wall's face earlier does not count, while one through a mover's place does
+            pts = s.pose[:2] + dirs[hit] * (s.ranges[hit, None] + p.depth)
+            rel = pts[:, None, :] - seg[None, :, :2]
+            along = (rel * seg[None, :, 2:4]).sum(-1)
+            across = np.abs(rel[..., 0] * seg[None, :, 3] - rel[..., 1] * seg[None, :, 2])
+            inside = (along > RADIUS) & (along < seg[None, :, 4] - p.end) & (across < p.tolerance)
+            out[np.flatnonzero(hit)] = inside.any(1)
+        self.free.append(np.column_stack([np.tile(s.pose[:2], (N_RADAR, 1)), dirs, reach]))
+        return out
 
     def act(self, s: Scan) -> tuple[float, float] | None:
         """A command (yaw rate, speed) that overrides the controller's, or None."""
@@ -200,7 +236,7 @@ class WallParams:
     """It turns until the way ahead is clear this far (m)."""
     stop: float = 0.35
     """A wall ahead this near (m) turns it on the spot."""
-    corner_speed: float = 0.25
+    corner_speed: float = 0.30
     """Speed (m/s) while turning away from a wall ahead that is not near."""
     lost: float = 0.85
     """A wall on the hand farther than this (m) is lost: round its end."""
@@ -210,9 +246,9 @@ class WallParams:
     """The largest heading (rad) towards or away from the wall it asks."""
     steer: float = 2.5
     """Yaw rate (rad/s) per radian of heading error."""
-    round_radius: float = 0.45
-    """Radius (m) of the arc around a wall's end."""
-    round_speed: float = 0.25
+    round_margin: float = 0.05
+    """The arc around a wall's end has a radius (m) of ``distance`` plus this."""
+    round_speed: float = 0.30
     """Speed (m/s) along that arc."""
     search: float = 0.3
     """Yaw rate (rad/s) towards the hand while no wall is in sight."""
@@ -283,7 +319,7 @@ class RadarWallFollower:
             else:
                 self.mode = "round"
                 err = 0.0 if not side else p.distance - r[R]
-                return -p.round_speed / p.round_radius + 2.0 * err, p.round_speed
+                return -p.round_speed / (p.distance + p.round_margin) + 2.0 * err, p.round_speed
         self.mode = "along"
         if side and diag:  # the wall on the hand: its distance and our angle to it
             psi = math.atan(1.0 - math.sqrt(2.0) * r[R] / r[FR])
@@ -296,7 +332,7 @@ class RadarWallFollower:
             psi, dist, self.mode = 0.0, r[R], "straight"
         elif np.isfinite(r[BR]) and r[BR] < p.lost * math.sqrt(2):  # it ended: round its end
             self.rounding, self.rounded, self.mode = True, 0.0, "round"
-            return -p.round_speed / p.round_radius, p.round_speed
+            return -p.round_speed / (p.distance + p.round_margin), p.round_speed
         else:  # nothing on the hand: drift towards it until a wall is found
             self.mode = "search"
             return -p.search, V_MAX
