@@ -42,16 +42,20 @@ class Algorithm:
     family: str
     """``neat`` (evolved networks), ``ppo`` (a trained policy) or ``classical`` (no training)."""
     observation: str
-    """``cells`` or ``radar`` (``episode.OBSERVATIONS``); PPO's comes from its run."""
+    """``cells``, ``radar`` or ``radar+pose`` (``episode.OBSERVATIONS``); PPO's comes from its
+    run."""
     summary: str
     config: str | None = None
     """The shipped neat-python INI (``neat`` family)."""
     n_inputs: int | None = None
     """Inputs of the evolved networks (``neat`` family)."""
-    controller: str | Callable[[], Any] | None = None
-    """What drives the robot (a controller that needs no training): the name of a
-    ``neatnc_mj.algos.classical.controllers`` class, or a factory of fresh controllers."""
-
+    controller: str | Callable[..., Any] | None = None
+    """What drives the robot (a controller that needs no training): a class name in
+    ``neatnc_mj.algos.classical.controllers``, ``module.Class`` of another module there, or a
+    factory of fresh controllers."""
+    uses_map: bool = False
+    """Whether the controller is handed the maze (a navigation stack's known map); the mapless
+    ones are not."""
     custom_driver: Any = field(default=None, compare=False, repr=False)
     """A driver of a family of its own (an algorithm registered from outside the package)."""
 
@@ -69,16 +73,22 @@ class Algorithm:
     def trains(self) -> bool:
         return self.driver.trains
 
-    def make_controller(self) -> Any:
-        """A fresh controller for one episode (an algorithm that needs no training)."""
+    def make_controller(self, maze: Any = None) -> Any:
+        """A fresh controller for one episode (an algorithm that needs no training); one that
+        ``uses_map`` is handed ``maze``."""
         if self.controller is None:
             raise AlgorithmError(f"{self.name} is trained, not written: load its run instead")
         if callable(self.controller):
-            return self.controller()
-        from neatnc_mj.algos.classical import controllers as classical
-
-        factory: Callable[[], Any] = getattr(classical, self.controller).fresh
-        return factory()
+            factory: Callable[..., Any] = self.controller
+        else:
+            module, _, cls = self.controller.rpartition(".")
+            where = f"neatnc_mj.algos.classical.{module or 'controllers'}"
+            factory = getattr(importlib.import_module(where), cls).fresh
+        if not self.uses_map:
+            return factory()
+        if maze is None:
+            raise AlgorithmError(f"{self.name} drives on the known maze: it needs the maze")
+        return factory(maze)
 
 
 REGISTRY: dict[str, Algorithm] = {
@@ -102,6 +112,34 @@ REGISTRY: dict[str, Algorithm] = {
             "bug2", "Bug2", "classical", "cells",
             "at the goal's bearing, round walls by the right hand, leaving them by the Pledge rule",
             controller="Bug2",
+        ),
+        Algorithm(
+            "wall-follower-radar", "radar wall follower", "classical", "radar+pose",
+            "right-hand wall following at a distance on the 8 ranges, a mover guard, at the goal "
+            "once it is within 1 m and clear",
+            controller="radar.RadarWallFollower",
+        ),
+        Algorithm(
+            "wall-follower-radar-left", "radar wall follower (left)", "classical", "radar+pose",
+            "the radar wall follower by the left hand",
+            controller="radar.RadarWallFollowerLeft",
+        ),
+        Algorithm(
+            "bug2-radar", "radar Bug2", "classical", "radar+pose",
+            "Bug2 on the pose and goal (the M-line), obstacles rounded by the radar wall follower "
+            "(right hand)",
+            controller="radar.RadarBug2",
+        ),
+        Algorithm(
+            "bug2-radar-left", "radar Bug2 (left)", "classical", "radar+pose",
+            "radar Bug2 rounding obstacles by the left hand",
+            controller="radar.RadarBug2Left",
+        ),
+        Algorithm(
+            "dwa", "route + DWA", "classical", "radar+pose",
+            "a global route on the known maze (geodesic field) and a Dynamic Window Approach on "
+            "the radar: the navigation-stack reference, with a map",
+            controller="dwa.DWA", uses_map=True,
         ),
     )
 }  # fmt: skip

@@ -59,7 +59,7 @@ class ClassicalDriver(Driver):
     def policy(self, info: RunInfo):
         from neatnc_mj.algos import registry
 
-        ctrl = registry.get(info.spec["algo"]).make_controller()
+        ctrl = registry.get(info.spec["algo"]).make_controller(info.maze)
         return lambda obs: np.asarray(ctrl.activate(obs.tolist()), dtype=np.float64)
 
     def budget(self, algo, budget) -> dict[str, Any]:
