@@ -54,7 +54,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
         spec = None
     else:
         spec = RunSpec(
-            args.train_mazes or args.maze,
+            args.train_mazes or (f"stream:{args.train_stream}" if args.train_stream else args.maze),
             args.algo,
             args.generations,
             args.pop,
@@ -71,8 +71,11 @@ def cmd_evolve(args: argparse.Namespace) -> None:
             curriculum_generations=args.curriculum_generations,
             novelty=args.novelty,
             perturb=args.perturb,
+            train_stream=args.train_stream,
+            step_limit=args.step_limit,
         )
-        name = "multi" if args.train_mazes else Path(str(args.maze)).stem
+        multi = args.train_mazes or args.train_stream
+        name = "multi" if multi else Path(str(args.maze)).stem
         out = Path(args.out or f"runs/{args.algo}-{name}-s{args.seed}")
     bars: list[tqdm] = []
 
@@ -158,12 +161,28 @@ def register(sub: argparse._SubParsersAction) -> None:
         "random@SEED, random:N@SEED (e.g. random:50@0)",
     )
     s.add_argument(
+        "--train-stream",
+        metavar="SPEC",
+        help="train in mazes drawn fresh every generation from a distribution over families, "
+        "never one twice: KNOB=V, KNOB=A-B or KNOB=A|B|C parts joined by ':' (cols, rows, loops, "
+        "movers, on_route, mover_speed), or 'default' (cols=2-6:rows=2-4:loops=0|0|0.15|0.3:"
+        "movers=0-3:mover_speed=0.7-2.0); maze seeds from 1,000,000 up "
+        "(neatnc_mj.world.stream)",
+    )
+    s.add_argument(
+        "--step-limit",
+        choices=("paper", "route"),
+        default="paper",
+        help="an episode's step limit in training and validation: paper (1,000) or route (the "
+        "maze's geodesic route at 0.55 of top speed, never below 1,000)",
+    )
+    s.add_argument(
         "--mazes-per-generation",
         type=int,
         default=1,
         metavar="K",
-        help="with --train-mazes: every generation each genome drives the same K mazes drawn "
-        "from the set, its fitness the mean of its K episodes (default 1)",
+        help="with --train-mazes or --train-stream: every generation each genome drives the "
+        "same K mazes drawn from the set, its fitness the mean of its K episodes (default 1)",
     )
     s.add_argument(
         "--episodes-per-generation",

@@ -207,8 +207,12 @@ class Evaluator:
         return [concat(done[i : i + k]).take(order) for i in range(0, len(done), k)]
 
     def _options(self, episode: tuple) -> dict[str, Any]:
-        """The episode options of one (maze, phases[, perturb_seed]) episode."""
-        return with_perturb_seed(self.options, episode[2] if len(episode) > 2 else None)
+        """The episode options of one (maze, phases[, perturb_seed]) episode (a run's
+        ``step_limit`` rule made the maze's ``max_steps``)."""
+        from neatnc_mj.task.route_limit import episode_options
+
+        opts = with_perturb_seed(self.options, episode[2] if len(episode) > 2 else None)
+        return episode_options(opts, episode[0])
 
     def close(self, wait: bool = False) -> None:
         """Stop the workers: with ``wait`` (the run is done) let them end on their own, else

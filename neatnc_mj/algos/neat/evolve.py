@@ -49,8 +49,10 @@ from neatnc_mj.physics.simulator import MOTIONS
 from neatnc_mj.runs.provenance import versions
 from neatnc_mj.task.episode import EpisodeResult
 from neatnc_mj.task.fitness import FITNESSES
-from neatnc_mj.world.maze import Maze, draw_phases
+from neatnc_mj.task.route_limit import STEP_LIMITS
+from neatnc_mj.world.maze import Maze, MazeError, draw_phases
 from neatnc_mj.world.mazegen import resolve_maze
+from neatnc_mj.world.stream import check_disjoint, parse_stream
 
 
 @dataclass
@@ -141,6 +143,10 @@ def _evolve(
             raise EvolveError(
                 f"--fitness must be one of {', '.join(FITNESSES)}, got {spec.fitness!r}"
             )
+        if spec.step_limit not in STEP_LIMITS:
+            raise EvolveError(
+                f"--step-limit must be one of {', '.join(STEP_LIMITS)}, got {spec.step_limit!r}"
+            )
         if spec.motion not in MOTIONS:
             raise EvolveError(f"--motion must be one of {', '.join(MOTIONS)}, got {spec.motion!r}")
         try:
@@ -151,7 +157,10 @@ def _evolve(
         if pert is not None and spec.motion != "physics" and pert.moves_robot:
             raise EvolveError("--perturb: actuator and physics perturbations need --motion physics")
         train = None
-        if spec.train_mazes:
+        if spec.train_stream is not None:
+            maze = _check_stream(spec)
+            spec = replace(spec, train_stream=parse_stream(spec.train_stream).spec)
+        elif spec.train_mazes:
             from neatnc_mj.world.mazegen import maze_set
 
             train = maze_set(spec.train_mazes)  # a MazeError names a bad part
@@ -163,14 +172,14 @@ def _evolve(
                 )
             maze = train[0]
         elif spec.mazes_per_generation != 1:
-            raise EvolveError("--mazes-per-generation needs --train-mazes")
+            raise EvolveError("--mazes-per-generation needs --train-mazes or --train-stream")
         else:
             maze = resolve_maze(spec.maze)
         if spec.episodes_per_generation < 1:
             raise EvolveError(
                 f"--episodes-per-generation must be at least 1, got {spec.episodes_per_generation}"
             )
-        if spec.episodes_per_generation > 1 and spec.train_mazes:
+        if spec.episodes_per_generation > 1 and (spec.train_mazes or spec.train_stream):
             raise EvolveError(
                 "--episodes-per-generation is for one maze; with --train-mazes give "
                 "--mazes-per-generation"
@@ -179,7 +188,7 @@ def _evolve(
         if spec.curriculum_mazes or spec.curriculum_generations:
             from neatnc_mj.world.mazegen import maze_set
 
-            if not (spec.curriculum_mazes and train is not None):
+            if not (spec.curriculum_mazes and train is not None) or spec.train_stream:
                 raise EvolveError("--curriculum-mazes needs --train-mazes and the other way round")
             if not 1 <= spec.curriculum_generations < spec.generations:
                 raise EvolveError(
@@ -197,6 +206,11 @@ def _evolve(
             from neatnc_mj.world.mazegen import maze_set, same_maze
 
             val = maze_set(spec.validation_mazes)
+            if spec.train_stream is not None:
+                try:
+                    check_disjoint(spec.validation_mazes)
+                except MazeError as e:
+                    raise EvolveError(str(e)) from None
             trained = [*(train or [maze]), *(cur or [])]
             seen = [v.name for v in val if any(same_maze(v, t) for t in trained)]
             if seen:
@@ -242,7 +256,7 @@ def _evolve(
             "best": None,
             "done": False,
         }
-        if spec.train_mazes:
+        if spec.train_mazes and spec.train_stream is None:
             ckpt["maze_rng"] = maze_rng(spec.seed).bit_generator.state
         if spec.perturb:
             ckpt["perturb_rng"] = perturb_rng(spec.seed).bit_generator.state
@@ -260,6 +274,20 @@ def _evolve(
     finally:
         if writer is not None:
             writer.close()
+
+
+def _check_stream(spec: RunSpec) -> Maze:
+    """Check a streamed run's options; the first maze of its stream (the run's ``maze.json``)."""
+    if spec.train_mazes:
+        raise EvolveError("--train-stream replaces --train-mazes: give one of them")
+    if spec.mazes_per_generation < 1:
+        raise EvolveError(
+            f"--mazes-per-generation must be at least 1, got {spec.mazes_per_generation}"
+        )
+    try:
+        return parse_stream(spec.train_stream).draw(spec.seed, 0, 1)[0]
+    except MazeError as e:
+        raise EvolveError(f"--train-stream: {e}") from None
 
 
 def _novelty_scores(ckpt: dict[str, Any], parts: Sequence[EpisodeResult]) -> np.ndarray:
@@ -302,6 +330,7 @@ def _loop(
         maze, spec.algo, str(files["config.ini"]), workers, spec.options, backend, address
     )
     train = train_set(files["mazes.json"].parent) if spec.train_mazes else None
+    stream = parse_stream(spec.train_stream) if spec.train_stream is not None else None
     cur = None
     if spec.curriculum_mazes:
         cur = train_set(files["curriculum.json"].parent, "curriculum.json")
@@ -325,13 +354,15 @@ def _loop(
             gen = ckpt["generation"]
             items = list(pop.population.items())
             genomes = [g for _, g in items]
-            if train is None and spec.episodes_per_generation == 1:
+            if train is None and stream is None and spec.episodes_per_generation == 1:
                 phases = draw_phases(world, len(maze.movers))
                 pseeds = [episode_seed(prng)] if prng is not None else [None]
                 res = evaluator.many(genomes, [(maze, phases, pseeds[0])])[0]
                 chosen, per_maze = None, None
             else:  # the same K episodes for every genome, its fitness the mean of them
-                if train is None:  # K episodes in the one maze, each its own draws
+                if stream is not None:  # K mazes drawn fresh, never seen before
+                    chosen = stream.draw(spec.seed, gen, spec.mazes_per_generation)
+                elif train is None:  # K episodes in the one maze, each its own draws
                     chosen = [maze] * spec.episodes_per_generation
                 else:  # K mazes of the set
                     now = cur if cur is not None and gen < spec.curriculum_generations else train
@@ -514,6 +545,17 @@ def _finish(
             if spec.train_mazes
             else {}
         ),
+        **(
+            {
+                "train_stream": spec.train_stream,
+                "mazes_per_generation": spec.mazes_per_generation,
+                "winner_mazes": best.get("mazes"),
+                "winner_per_maze": best.get("per_maze"),
+            }
+            if spec.train_stream
+            else {}
+        ),
+        **({"step_limit": spec.step_limit} if spec.step_limit != "paper" else {}),
         **(
             {"validation_mazes": spec.validation_mazes, "winner_validation": best["validation"]}
             if spec.validation_mazes

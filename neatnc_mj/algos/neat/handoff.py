@@ -181,7 +181,7 @@ def _run(
     sim = Simulator(
         part.maze, len(nets), observe=(obs,), **{k: opts[k] for k in SIM_OPTIONS if k in opts}
     )
-    kw = {k: opts[k] for k in ("fitness", "passed_cells") if k in opts}
+    kw = {k: opts[k] for k in ("fitness", "passed_cells", "max_steps") if k in opts}
     with sim:
         if exported is None:
             ep = Episode(sim, nets, obs, phases, **kw)

@@ -14,6 +14,7 @@ from neatnc_mj.algos.neat.spec import RunSpec
 from neatnc_mj.algos.neat.state import _read, _read_run, generation_phases, train_set
 from neatnc_mj.runs.provenance import version_note
 from neatnc_mj.task.episode import with_perturb_seed
+from neatnc_mj.task.route_limit import episode_options
 
 
 def load_winner(run: str | Path) -> dict[str, Any]:
@@ -32,8 +33,14 @@ def load_winner(run: str | Path) -> dict[str, Any]:
     gen = int(meta["generation"])
     stats = _read(out / "stats.json", "json")
     w = {"net": net, "fitness": float(meta["fitness"]), "generation": gen}
-    if spec.train_mazes or spec.episodes_per_generation > 1:  # its K episodes' mazes, phases
+    streamed = spec.train_stream is not None
+    if spec.train_mazes or streamed or spec.episodes_per_generation > 1:  # its K mazes, phases
         by_name = {m.name: m for m in train_set(out)} if spec.train_mazes else {maze.name: maze}
+        if streamed:  # the stream's mazes are made again from their names
+            from neatnc_mj.world.mazegen import generated
+
+            st = stats[gen] if gen < len(stats) else {}
+            by_name |= {n: generated(n) for n in st.get("mazes", [])}
         if spec.curriculum_mazes:  # the winner may come from a curriculum generation
             by_name |= {m.name: m for m in train_set(out, "curriculum.json")}
         st = stats[gen] if gen < len(stats) else {}
@@ -74,13 +81,13 @@ def replay(run: str | Path) -> dict[str, Any]:
     spec, maze = _read_run(out)
     w = load_winner(out)
     if "mazes" not in w:
-        opts = with_perturb_seed(spec.options, w["perturb_seeds"][0])
+        opts = episode_options(with_perturb_seed(spec.options, w["perturb_seeds"][0]), maze)
         res = evaluate_nets(maze, spec.algo, [w["net"]], w["phases"], options=opts)
         return _checked(out, w, {"generation": w["generation"], **res.summary(0)})
     per_maze = []
     for m, ph, ps in zip(w["mazes"], w["phases"], w["perturb_seeds"], strict=True):
         net = load_winner(out)["net"]  # a fresh network for each episode
-        opts = with_perturb_seed(spec.options, ps)
+        opts = episode_options(with_perturb_seed(spec.options, ps), m)
         per_maze.append(evaluate_nets(m, spec.algo, [net], ph, options=opts))
     r = {
         "generation": w["generation"],

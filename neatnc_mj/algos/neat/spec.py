@@ -54,6 +54,13 @@ class RunSpec:
     episodes_per_generation: int = 1
     """Episodes each genome drives in ``maze`` every generation (each its own movers and
     perturbations), its fitness their mean: a less noisy fitness under randomisation."""
+    train_stream: str | None = None
+    """A distribution over maze families (``neatnc_mj.world.stream``) to train in instead of
+    ``maze`` or ``train_mazes``: every generation each genome drives in the same
+    ``mazes_per_generation`` mazes drawn fresh from it, never one seen before."""
+    step_limit: str = "paper"
+    """``paper`` (1,000 steps everywhere) or ``route`` (``neatnc_mj.task.route_limit``: the
+    maze's geodesic route at 0.55 of top speed, never below 1,000), in training and validation."""
 
     @property
     def options(self) -> dict[str, Any]:
@@ -61,12 +68,18 @@ class RunSpec:
         opts = {"cells": self.cells, "radar_range": self.radar_range, "motion": self.motion}
         opts |= {"fitness": self.fitness} if self.fitness != "paper" else {}
         opts |= {"perturb": self.perturb} if self.perturb else {}
+        opts |= {"step_limit": self.step_limit} if self.step_limit != "paper" else {}
         return opts | ({"passed_cells": True} if self.novelty else {})
 
     def stored(self) -> dict[str, Any]:
-        """What ``run.json`` holds of the spec (without ``perturb`` and
-        ``episodes_per_generation`` where they are the default, as before they existed)."""
+        """What ``run.json`` holds of the spec (without ``perturb``,
+        ``episodes_per_generation``, ``train_stream`` and ``step_limit`` where they are the
+        default, as before they existed)."""
         d = asdict(self)
+        if self.train_stream is None:
+            del d["train_stream"]
+        if self.step_limit == "paper":
+            del d["step_limit"]
         if not self.perturb:
             del d["perturb"]
         if self.episodes_per_generation == 1:
