@@ -79,7 +79,9 @@ class Stream:
     def draw(self, seed: int, generation: int, k: int) -> list[Maze]:
         """The ``k`` mazes of ``generation`` of a run with ``seed``."""
         if generation < 0 or k < 1:
-            raise ValueError(f"a stream draw needs generation >= 0 and k >= 1, got {generation}, {k}")
+            raise ValueError(
+                f"a stream draw needs generation >= 0 and k >= 1, got {generation}, {k}"
+            )
         rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x7374, int(generation)]))
         return [generate(SEED_BASE + generation * k + i, self.knobs(rng)) for i in range(k)]
 
