@@ -30,7 +30,7 @@ def cells(border=(), goal_cell=None, bearing=0.0) -> list[float]:
 
 
 def test_every_caller_takes_its_names_from_the_registry() -> None:
-    assert tuple(evolve.ALGOS) == algorithms.names("neat") == ("neat-nc", "neat")
+    assert tuple(evolve.ALGOS) == algorithms.names("neat") == ("neat-nc", "neat", "neat-nc-radar")
     assert experiment.ALGO_NAMES == stats.ALGO_ORDER == algorithms.names()
     assert report.ALGO_LABELS["wall-follower"] == "wall follower"
     assert algorithms.names("classical") == ("wall-follower", "bug2")

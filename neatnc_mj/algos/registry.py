@@ -33,7 +33,7 @@ class Algorithm:
     family: str
     """``neat`` (evolved networks), ``ppo`` (a trained policy) or ``classical`` (no training)."""
     observation: str
-    """``cells`` or ``radar`` (``episode.OBSERVATIONS``); PPO's comes from its run."""
+    """``cells``, ``radar`` or ``cells_radar`` (``episode.OBSERVATIONS``); PPO's comes from its run."""
     summary: str
     config: str | None = None
     """The shipped neat-python INI (``neat`` family)."""
@@ -78,6 +78,11 @@ REGISTRY: dict[str, Algorithm] = {
             "bug2", "Bug2", "classical", "cells",
             "at the goal's bearing, round walls by the right hand, leaving them by the Pledge rule",
             controller="Bug2",
+        ),
+        Algorithm(
+            "neat-nc-radar", "NEAT-NC + radar", "neat", "cells_radar",
+            "NEAT-NC on the navigation cells and the radar's 8 ranges (recurrent, 29 inputs)",
+            config="neat-nc-radar.ini", n_inputs=29,
         ),
     )
 }  # fmt: skip

@@ -16,7 +16,22 @@ from neatnc_mj.task.popnet import PopulationNet, supported
 from neatnc_mj.world.maze import Maze
 from neatnc_mj.world.robot import RADAR_RANGE
 
-OBSERVATIONS = ("cells", "radar")
+OBSERVATIONS = ("cells", "radar", "cells_radar")
+SENSES = {"cells_radar": ("cells", "radar")}
+"""The simulator's senses a composite observation joins, in order (the 21 cells, then the 8 radar
+ranges: NEAT-NC with the radar's ranges as extra inputs, issue 39); any other is one sense."""
+
+
+def senses(observation: str) -> tuple[str, ...]:
+    """What ``Simulator(observe=...)`` must sense for ``observation``."""
+    return SENSES.get(observation, (observation,))
+
+
+def observe(state: State, observation: str) -> np.ndarray:
+    """The (n, inputs) observation of ``state``: one sense, or the senses of a composite one."""
+    if observation in SENSES:
+        return np.concatenate([getattr(state, s) for s in SENSES[observation]], axis=1)
+    return getattr(state, observation)
 
 
 class Policy(Protocol):
@@ -198,7 +213,7 @@ class Episode:
         if not len(idx) or self.t >= self.max_steps:
             return False
         self.t = t = self.t + 1
-        obs = getattr(state, self.observation)
+        obs = observe(state, self.observation)
         actions = self._actions
         actions[:] = 0.0
         if self.batch is not None:
@@ -347,7 +362,7 @@ def evaluate(
     ``radar_range``, ``motion`` and ``perturb`` as ``Simulator``'s; ``perturb_seed`` seeds the
     episode's perturbations, by default 0)."""
     options = dict(zip(SIM_OPTIONS, (cells, radar_range, motion, perturb), strict=True))
-    with Simulator(maze, len(policies), observe=(observation,), **options) as sim:
+    with Simulator(maze, len(policies), observe=senses(observation), **options) as sim:
         return run_episode(
             sim,
             policies,

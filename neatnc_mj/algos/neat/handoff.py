@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from neatnc_mj.physics.simulator import Simulator
-from neatnc_mj.task.episode import SIM_OPTIONS, Episode, EpisodeResult, concat
+from neatnc_mj.task.episode import SIM_OPTIONS, Episode, EpisodeResult, concat, senses
 from neatnc_mj.world.maze import Maze
 
 STARTED, ACTIVE, IDLE, TASKS = range(4)
@@ -179,7 +179,7 @@ def _run(
     nets, obs = nets_of(part.algo, part.config_path, part.genomes)
     opts = part.options
     sim = Simulator(
-        part.maze, len(nets), observe=(obs,), **{k: opts[k] for k in SIM_OPTIONS if k in opts}
+        part.maze, len(nets), observe=senses(obs), **{k: opts[k] for k in SIM_OPTIONS if k in opts}
     )
     kw = {k: opts[k] for k in ("fitness", "passed_cells", "max_steps") if k in opts}
     with sim:

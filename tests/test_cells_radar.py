@@ -1,0 +1,52 @@
+"""NEAT-NC with the radar's ranges as extra inputs (``--algo neat-nc-radar``, observation
+``cells_radar``): the 21 cells then the 8 ranges, the network's inputs follow, workers agree."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from neatnc_mj.algos.neat.config import load_config
+from neatnc_mj.algos.neat.evolve import evolve
+from neatnc_mj.algos.neat.spec import RunSpec
+from neatnc_mj.task.episode import evaluate
+from neatnc_mj.world.maze import reset_phases
+from neatnc_mj.world.mazegen import generated
+
+
+class Recorder:
+    """Drives a fixed turn and keeps every observation it is given."""
+
+    def __init__(self) -> None:
+        self.seen: list[list[float]] = []
+
+    def activate(self, inputs):  # noqa: ANN001, ANN201
+        self.seen.append(list(inputs))
+        return [0.3, 0.5]
+
+
+def test_cells_radar_is_the_cells_then_the_radar() -> None:
+    maze = generated("random@1000:movers=1")
+    ph = reset_phases(maze, 0)
+    seen = {}
+    for obs in ("cells", "radar", "cells_radar"):
+        r = Recorder()
+        evaluate(maze, [r], obs, ph, max_steps=40)
+        seen[obs] = np.array(r.seen)
+    assert seen["cells_radar"].shape == (40, 29)
+    both = np.concatenate([seen["cells"], seen["radar"]], axis=1)
+    assert np.array_equal(seen["cells_radar"], both)
+    assert (seen["radar"] < 1).any()  # the radar saw something: the test compares real ranges
+
+
+def test_neat_nc_radar_evolves_with_29_inputs_the_same_on_any_workers(tmp_path: Path) -> None:
+    assert load_config("neat-nc-radar").genome_config.num_inputs == 29
+    spec = RunSpec("random@1000:movers=1", "neat-nc-radar", 2, 8, 3, fitness="geodesic")
+    a = evolve(spec, tmp_path / "a", workers=1)
+    b = evolve(spec, tmp_path / "b", workers=2)
+    keep = ("best_fitness", "path_length", "agent_steps")
+    assert {k: a[k] for k in keep} == {k: b[k] for k in keep}
+    plain = evolve(RunSpec("random@1000:movers=1", "neat-nc", 2, 8, 3, fitness="geodesic"),
+                   tmp_path / "c", workers=1)  # fmt: skip
+    assert plain["best_fitness"] != a["best_fitness"]  # the radar's inputs change what it does
