@@ -33,7 +33,8 @@ class Algorithm:
     family: str
     """``neat`` (evolved networks), ``ppo`` (a trained policy) or ``classical`` (no training)."""
     observation: str
-    """``cells``, ``radar`` or ``cells_radar`` (``episode.OBSERVATIONS``); PPO's comes from its run."""
+    """``cells``, ``radar`` or ``cells_radar`` (``episode.OBSERVATIONS``); PPO's comes from its
+    run."""
     summary: str
     config: str | None = None
     """The shipped neat-python INI (``neat`` family)."""
