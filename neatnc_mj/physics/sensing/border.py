@@ -139,6 +139,10 @@ class Geometry(BorderModel):
     """Seconds of the movers' coming way the cells show beside where they are: each mover is
     also seen where its law puts it at each of the next ``ahead / 0.1 s`` control steps (a cue
     to its motion in the same nine cells; needs ``movers=spine``: ``spine:ahead=S``)."""
+    reach: str = "fixed"
+    """``fixed``: the cells span the sensor radius R (the paper's); ``auto``: each agent's cells
+    span ``auto_reach`` of its distance to the nearest wall (``spine:reach=auto``, issue 39: in
+    wide halls the cells reach the walls, in narrow corridors they resolve them)."""
     name: ClassVar[str] = "geometry"
 
     def bind(self, model: mujoco.MjModel, radius: float) -> None:
@@ -160,9 +164,15 @@ class Geometry(BorderModel):
     def segments(self, radius: float) -> tuple[np.ndarray, np.ndarray] | None:
         if not self._points or radius != self._occ.radius or self.mover_value != 1.0:
             return None
+        if self.reach != "fixed":
+            return None
         return self._occ._ends, self._occ._grid
 
     def border(self, poses: np.ndarray, movers: np.ndarray) -> np.ndarray:
+        if self.reach == "auto":
+            from neatnc_mj.physics.sensing.reach import auto_border
+
+            return auto_border(self, poses, movers)
         if self._points and self.mover_value != 1.0:
             return self._occ.points_border_apart(poses, movers, self.mover_value)
         if self._points:
@@ -233,7 +243,8 @@ def _defaults(cls: type[BorderModel]) -> dict[str, object]:
 def _usage() -> str:
     return (
         "choose spine, geometry, paper or rays, with options as MODEL:key=value "
-        "(geometry:walls=shape|spine,movers=shape|spine; spine:mover_value=V,ahead=S; "
+        "(geometry:walls=shape|spine,movers=shape|spine; spine:mover_value=V,ahead=S,"
+        "reach=fixed|auto; "
         "paper:spacing=M; "
         "rays:n=N)"
     )
@@ -277,6 +288,11 @@ def parse_cells(text: str) -> BorderModel:
         raise ValueError(f"ahead must be 0 to 10 s in steps of 0.1 s in cells {text!r}")
     if ahead and model.movers != "spine":  # type: ignore[attr-defined]
         raise ValueError(f"ahead needs the movers' spines (spine:ahead=S), got {text!r}")
+    if getattr(model, "reach", "fixed") not in ("fixed", "auto"):
+        raise ValueError(f"reach must be fixed or auto in cells {text!r}")
+    spines = (getattr(model, "walls", ""), getattr(model, "movers", "")) == ("spine", "spine")
+    if getattr(model, "reach", "fixed") == "auto" and not spines:
+        raise ValueError(f"reach=auto needs the spines of walls and movers, got {text!r}")
     if getattr(model, "n", 1) < 1 or not getattr(model, "spacing", 1.0) > 0:
         raise ValueError(f"rays:n must be >= 1 and paper:spacing > 0 in cells {text!r}")
     return model
