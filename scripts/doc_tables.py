@@ -1152,6 +1152,41 @@ the baselines."""
 # The pages.
 
 
+GEN39_FAMILIES = ("held", "3x3", "5x4", "6x4", "loops")
+
+
+@table("gen39_table")
+def gen39_table() -> str:
+    """Issue 39's training recipes (``docs/generalization/results/gen39``): per family, the mean
+    of the runs' success rates with a bootstrap interval over runs, each run's rate, and the
+    episodes pooled (labelled)."""
+    import json as _json
+
+    runs: dict[str, dict[str, list[tuple[int, int, int]]]] = {}
+    for d in sorted((DOCS / "generalization/results/gen39").glob("*-s*")):
+        m = re.fullmatch(r"(.+)-s(\d+)", d.name)
+        for fam in GEN39_FAMILIES if m else ():
+            f = d / f"eval-{fam}.json"
+            if f.is_file():
+                o = _json.loads(f.read_text())["overall"]
+                got = (int(m.group(2)), o["successes"], o["episodes"])
+                runs.setdefault(m.group(1), {}).setdefault(fam, []).append(got)
+    rows = []
+    for recipe, fams in runs.items():
+        cells = []
+        for fam in GEN39_FAMILIES:
+            rs = sorted(fams.get(fam, []))
+            if not rs:
+                cells.append("-")
+                continue
+            rates = [k / n for _, k, n in rs]
+            per = ", ".join(f"s{s}: {100 * r:.0f}" for (s, _, _), r in zip(rs, rates, strict=True))
+            k, n = sum(r[1] for r in rs), sum(r[2] for r in rs)
+            cells.append(f"{_mean_ci(rates)} over {len(rs)} run(s) ({per}); pooled {_pooled(k, n)}")
+        rows.append([recipe, *cells])
+    return _md(["recipe (runs)", *GEN39_FAMILIES], rows)
+
+
 def pages() -> list[Path]:
     return [ROOT / "README.md", *sorted(DOCS.rglob("*.md"))]
 

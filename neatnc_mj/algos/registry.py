@@ -42,8 +42,8 @@ class Algorithm:
     family: str
     """``neat`` (evolved networks), ``ppo`` (a trained policy) or ``classical`` (no training)."""
     observation: str
-    """``cells``, ``radar`` or ``radar+pose`` (``episode.OBSERVATIONS``); PPO's comes from its
-    run."""
+    """``cells``, ``radar``, ``radar+pose`` or ``cells_radar`` (``episode.OBSERVATIONS``); PPO's
+    comes from its run."""
     summary: str
     config: str | None = None
     """The shipped neat-python INI (``neat`` family)."""
@@ -140,6 +140,11 @@ REGISTRY: dict[str, Algorithm] = {
             "a global route on the known maze (geodesic field) and a Dynamic Window Approach on "
             "the radar: the navigation-stack reference, with a map",
             controller="dwa.DWA", uses_map=True,
+        ),
+        Algorithm(
+            "neat-nc-radar", "NEAT-NC + radar", "neat", "cells_radar",
+            "NEAT-NC on the navigation cells and the radar's 8 ranges (recurrent, 29 inputs)",
+            config="neat-nc-radar.ini", n_inputs=29,
         ),
     )
 }  # fmt: skip

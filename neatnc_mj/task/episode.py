@@ -18,23 +18,31 @@ from neatnc_mj.task.popnet import PopulationNet, supported
 from neatnc_mj.world.maze import Maze
 from neatnc_mj.world.robot import RADAR_RANGE
 
-OBSERVATIONS = ("cells", "radar", "radar+pose")
-"""What a policy reads: a ``State`` field (``cells``, ``radar``) or ``radar+pose``
-(``observe``)."""
-SENSES = {"cells": ("cells",), "radar": ("radar",), "radar+pose": ("radar",)}
-"""What the simulator must measure for each observation."""
+OBSERVATIONS = ("cells", "radar", "radar+pose", "cells_radar")
+"""What a policy reads: a ``State`` field (``cells``, ``radar``), ``radar+pose`` (the written
+controllers that navigate by the pose) or ``cells_radar`` (the 21 cells, then the radar's 8 ranges:
+NEAT-NC with the ranges as extra inputs); see ``observe``."""
+SENSES = {"radar+pose": ("radar",), "cells_radar": ("cells", "radar")}
+"""What the simulator must measure for an observation that is not one sense."""
 POSE_INPUTS = 13
 """Length of a ``radar+pose`` observation: the 8 radar readings, x, y, heading, goal x, goal y."""
 
 
-def observe(state: State, observation: str, goal: np.ndarray) -> np.ndarray:
-    """Every agent's observation (n, d): a ``State`` field, or for ``radar+pose`` the radar
-    readings, the pose (m, rad) and the goal (m), side by side (the written controllers that
-    navigate by the pose: ``neatnc_mj.algos.classical``)."""
-    if observation != "radar+pose":
-        return getattr(state, observation)
-    n = len(state.pose)
-    return np.hstack([state.radar, state.pose, np.broadcast_to(goal, (n, 2))])
+def senses(observation: str) -> tuple[str, ...]:
+    """What ``Simulator(observe=...)`` must sense for ``observation``."""
+    return SENSES.get(observation, (observation,))
+
+
+def observe(state: State, observation: str, goal: np.ndarray | None = None) -> np.ndarray:
+    """Every agent's observation (n, d): a ``State`` field; for ``radar+pose`` the radar
+    readings, the pose (m, rad) and the goal (m), side by side; for ``cells_radar`` the cells
+    and the radar side by side."""
+    if observation == "radar+pose":
+        n = len(state.pose)
+        return np.hstack([state.radar, state.pose, np.broadcast_to(goal, (n, 2))])
+    if observation in SENSES:
+        return np.concatenate([getattr(state, s) for s in SENSES[observation]], axis=1)
+    return getattr(state, observation)
 
 
 class Policy(Protocol):
@@ -393,8 +401,7 @@ def evaluate(
     ``radar_range``, ``motion`` and ``perturb`` as ``Simulator``'s; ``perturb_seed`` seeds the
     episode's perturbations, by default 0)."""
     options = dict(zip(SIM_OPTIONS, (cells, radar_range, motion, perturb), strict=True))
-    sense = SENSES.get(observation, (observation,))
-    with Simulator(maze, len(policies), observe=sense, **options) as sim:
+    with Simulator(maze, len(policies), observe=senses(observation), **options) as sim:
         return run_episode(
             sim,
             policies,

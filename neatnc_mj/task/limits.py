@@ -49,3 +49,27 @@ def step_limit(maze: Maze) -> int:
     if not math.isfinite(route):  # no way to the goal: nothing to scale, the paper's limit
         return PAPER_STEPS
     return steps_for(route)
+
+
+STEP_LIMITS = ("route", "paper")
+"""An evolution run's step-limit rule (``evolve --step-limit``): ``route``, the maze's
+``step_limit`` (every episode's default), or ``paper``: 1,000 steps in every maze."""
+
+
+def max_steps_for(maze: Maze, rule: str | None) -> int:
+    """The step limit of ``maze`` under ``rule`` (``STEP_LIMITS``; None is ``route``)."""
+    if rule in (None, "route"):
+        return step_limit(maze)
+    if rule == "paper":
+        return PAPER_STEPS
+    raise ValueError(f"--step-limit must be one of {', '.join(STEP_LIMITS)}, got {rule!r}")
+
+
+def episode_options(options: dict, maze: Maze) -> dict:
+    """A run's episode ``options`` for one episode in ``maze``: its ``step_limit`` rule (where
+    it has one) made that maze's ``max_steps``, which ``task.episode.evaluate`` takes."""
+    if "step_limit" not in options:
+        return options
+    out = {k: v for k, v in options.items() if k != "step_limit"}
+    out["max_steps"] = max_steps_for(maze, options["step_limit"])
+    return out
