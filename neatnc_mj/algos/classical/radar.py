@@ -16,8 +16,9 @@ robot's pose and the goal. What each takes from the pose and goal:
   the way to the goal free; then along the M-line again.
 
 The mover guard (``MoverGuard``): a range that closes faster than the robot's own motion
-explains (from the pose: its translation along the ray) is something moving; the robot stops
-and waits while it is in front, and turns away from anything within ``GuardParams.near``.
+explains (from the pose: its translation along the ray, on the rays where that is exact), or a
+hit where a ray of the last steps saw free space, is something moving; the robot stops and
+waits while it is in front, and turns away from anything within ``GuardParams.near``.
 """
 
 from __future__ import annotations
