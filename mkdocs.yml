@@ -37,6 +37,7 @@ nav:
       - Generalisation: generalization.md
       - The benchmark suite: benchmark/README.md
       - The baselines in the suite: benchmark/baselines.md
+      - The written baselines: benchmark/baselines/README.md
   - Robustness:
       - Robustness: robustness.md
       - Every point of the curves: robustness/tables.md

@@ -35,13 +35,13 @@ def cell(record: dict) -> str:
     return f"{100 * o['success_rate']:.0f}% [{100 * lo:.0f}-{100 * hi:.0f}] c{coll} t{timeouts}"
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--dir", default="docs/benchmark/baselines")
-    d = Path(ap.parse_args().dir)
+RECORDS = Path(__file__).resolve().parent.parent / "docs/benchmark/baselines"
+
+
+def markdown(d: Path = RECORDS) -> str:
+    """The table of every classical controller of the registry in the five families."""
     head = " | ".join(f"{f} `{s}`" for f, s in FAMILIES.items())
-    print(f"| controller (senses) | {head} |")
-    print("|---" * (len(FAMILIES) + 1) + "|")
+    out = [f"| controller (senses) | {head} |", "|---" * (len(FAMILIES) + 1) + "|"]
     for name in algorithms.names("classical"):
         a = algorithms.get(name)
         cells = []
@@ -49,10 +49,14 @@ def main() -> None:
             p = d / f"{name}--{f}.json"
             cells.append(cell(json.loads(p.read_text())) if p.is_file() else "-")
         what = a.observation + (", the maze" if a.uses_map else "")
-        print(f"| `{name}` ({what}) | " + " | ".join(cells) + " |")
-    print()
-    print("Each cell: `neatnc evaluate --algo NAME --mazes SET --phases 1 --out NAME--FAMILY.json`")
-    print("(success over the set [exact 95% interval], c collisions, t time-outs at 1,000 steps).")
+        out.append(f"| `{name}` ({what}) | " + " | ".join(cells) + " |")
+    return "\n".join(out) + "\n"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--dir", default="docs/benchmark/baselines")
+    print(markdown(Path(ap.parse_args().dir)))
 
 
 if __name__ == "__main__":

@@ -1152,6 +1152,16 @@ the baselines."""
 # The pages.
 
 
+@table("radar_baselines")
+def radar_baselines() -> str:
+    """docs/benchmark/baselines/README.md: every written controller in five held-out families
+    (``scripts/baselines_table.py`` reads their evaluate records; one deterministic controller
+    run each, so the interval is over its episodes, exact)."""
+    import baselines_table
+
+    return baselines_table.markdown()
+
+
 GEN39_FAMILIES = ("held", "3x3", "5x4", "6x4", "loops")
 
 

@@ -114,7 +114,7 @@ def sensing_budget(algo: Any, budget: Any) -> dict[str, Any]:
     """The sensing and motion fields of a budget that a run of ``algo`` uses (motion recorded
     only where it differs from physics, so older folders match)."""
     out: dict[str, Any] = {}
-    if algo.observation == "radar":
+    if "cells" not in algo.observation:  # the radar's (radar, radar+pose): its range
         out["radar_range"] = budget.radar_range
     else:
         out["cells"] = budget.cells

@@ -227,8 +227,10 @@ def live_step(sim: Any, act: Any, observation: str, dragged: dict[int, np.ndarra
     them, for drawing. The step's state."""
     for k, xy in dragged.items():
         sim.pin_mover(k, xy)
+    from neatnc_mj.task.episode import observe
+
     state = sim.state()
-    obs = getattr(state, observation)[0]
+    obs = observe(state, observation, np.asarray(sim.maze.goal, dtype=np.float64))[0]
     if not state.done[0]:
         state = sim.step(np.clip(np.nan_to_num(act(obs)), -1, 1)[None])
     sim.show()
