@@ -17,8 +17,8 @@ ROOT = Path(__file__).resolve().parent.parent
 RUN = ROOT / "docs" / "experiment" / "results" / "runs" / "neat-nc-smaze-s0"
 CELLS = (
     "--cells: unknown cells model 'bogus': choose spine, geometry, paper or rays, with options as "
-    "MODEL:key=value (geometry:walls=shape|spine,movers=shape|spine; spine:mover_value=V,ahead=S; "
-    "paper:spacing=M; rays:n=N)"
+    "MODEL:key=value (geometry:walls=shape|spine,movers=shape|spine; "
+    "spine:mover_value=V,ahead=S,reach=fixed|auto; paper:spacing=M; rays:n=N)"
 )
 
 
