@@ -162,6 +162,30 @@ def one_finish(
     finish_step(running, pose, prev, path, collided, arrived, goal, arrive_dist, width, height)
 
 
+def out_of_reach(state, qpos, walls, movers, radii, reach, lever) -> bool:
+    x, y = state[qpos], state[qpos + 1]
+    qx, qy = state[qpos + 4], state[qpos + 5]
+    up = 1.0 - 2.0 * (qx * qx + qy * qy)
+    r = reach + lever * np.sqrt(max(1.0 - up * up, 0.0))
+    dx = np.maximum(np.maximum(walls[:, 0] - x, 0.0), x - walls[:, 2])
+    dy = np.maximum(np.maximum(walls[:, 1] - y, 0.0), y - walls[:, 3])
+    near = (dx * dx + dy * dy <= r * r).any()
+    near |= (np.hypot(x - movers[: len(radii), 0], y - movers[: len(radii), 1]) - radii <= r).any()
+    return not near
+
+
+def stayed_clear(states, start, ctrl, rows, qpos, walls, radii, reach, lever, ok) -> int:
+    nm = len(radii)
+    for jj, j in enumerate(rows):
+        seen = np.concatenate([start[j][None], states[j, :-1]])
+        movers = ctrl[j, :, 2:].reshape(len(seen), nm, 3)[:, :, :2]
+        ok[jj] = all(
+            out_of_reach(st, qpos, walls, mv, radii, reach, lever)
+            for st, mv in zip(seen, movers, strict=True)
+        )
+    return int((~ok[: len(rows)]).sum())
+
+
 def add_step(self, idx, prev, cur, out0, t, collided, arrived, goal_pos, zone) -> None:
     terms = fit.step_terms(
         prev[idx, :2], cur[idx, :2], out0[idx], t, collided[idx], arrived[idx], goal_pos, zone
@@ -184,6 +208,8 @@ TWINS = {
     "store_poses": store_poses,
     "settle_sense": settle_sense,
     "finish_sensing": finish_sensing,
+    "out_of_reach": out_of_reach,
+    "stayed_clear": stayed_clear,
 }
 """The kernels the simulator calls, by name, and their numpy twins."""
 

@@ -248,3 +248,52 @@ def test_goal_cells_equal_the_numpy_encoding() -> None:
 
 if __name__ == "__main__":
     record_locked()
+
+
+def test_the_clear_models_reach_test_equals_the_numpy_one() -> None:
+    import plain_path
+
+    sim = Simulator(resolve_maze("dynamic"), 1)
+    st, nm, k = sim._stepper, len(sim.maze.movers), sim.substeps
+    rng = np.random.default_rng(6)
+    n = 300
+    states = np.tile(sim.physics_state()[0], (n, k, 1))
+    w, h = sim.maze.size
+    states[..., 1] = rng.uniform(0, w, (n, k))  # x, y
+    states[..., 2] = rng.uniform(0, h, (n, k))
+    tilt, axis = rng.uniform(0, 0.6, (n, k)), rng.uniform(0, 2 * np.pi, (n, k))
+    states[..., 4:8] = np.stack(
+        [
+            np.cos(tilt / 2),
+            np.sin(tilt / 2) * np.cos(axis),
+            np.sin(tilt / 2) * np.sin(axis),
+            0 * tilt,
+        ],
+        -1,
+    )
+    start = states[:, 0] + 0.0
+    ctrl = np.zeros((n, k, 2 + 3 * nm))
+    ctrl[:, :, 2::3] = rng.uniform(0, w, (n, k, nm))
+    ctrl[:, :, 3::3] = rng.uniform(0, h, (n, k, nm))
+    rows = np.flatnonzero(rng.random(n) < 0.7)
+    args = (states, start, ctrl, rows, 1, st.walls, sim._movers.radii, st.reach, st.lever)
+    fast, plain = np.empty(len(rows), dtype=bool), np.empty(len(rows), dtype=bool)
+    assert kernels.stayed_clear(*args, fast) == plain_path.stayed_clear(*args, plain)
+    assert (fast == plain).all() and 0 < fast.sum() < len(rows)
+    movers = ctrl[0, 0, 2:].reshape(nm, 3)
+    for s in states[:, 3]:
+        a = (s, 1, st.walls, movers, sim._movers.radii, st.reach, st.lever)
+        assert kernels.out_of_reach(*a) == plain_path.out_of_reach(*a)
+
+
+def test_the_chassis_reach_holds_mujocos_margins() -> None:
+    from neatnc_mj.physics.state import TOUCH_SLACK
+    from neatnc_mj.physics.stepping import chassis_reach
+    from neatnc_mj.world.mjcf import build_model
+
+    m = build_model(resolve_maze("dynamic"))
+    reach, lever = chassis_reach(m)
+    assert reach == pytest.approx(0.10 + TOUCH_SLACK) and lever == pytest.approx(0.10)
+    m.geom_margin[m.geom("robot/chassis").id] = 0.01
+    m.geom_margin[m.geom("wall0").id] = 0.02
+    assert chassis_reach(m)[0] == pytest.approx(reach + 0.03)

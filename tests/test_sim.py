@@ -518,3 +518,118 @@ def test_a_simulator_pickled_before_the_split_goes_on_exactly(tmp_path: Path) ->
             assert want.t == got.t == 60
     finally:
         sys.path.remove(str(tmp_path))
+
+
+def _full_everywhere(sim: Simulator) -> Simulator:
+    """``sim`` stepping every agent on the full model (today's world in every collision pass):
+    the reference the clear model must equal."""
+    st = sim._stepper
+    st.clear_model = st.model
+    pt = sim._perturber
+    if pt is not None:  # every episode's clear model its full one
+        physics = pt._physics
+        pt._physics = lambda values: (lambda m, _, s0: (m, m, s0))(*physics(values))
+        pt.clear_models = list(pt.models)
+    return sim
+
+
+def _drive(sim: Simulator, actions: np.ndarray) -> np.ndarray:
+    """Every agent's full state and sensing after each step of ``actions`` (steps, n, 2)."""
+    sim.reset()
+    rows = []
+    for a in actions:
+        s = sim.step(a)
+        rows.append(np.concatenate([sim._state.ravel(), s.cells.ravel(), s.radar.ravel()]))
+        rows[-1] = np.concatenate([rows[-1], s.collided, s.path_length])
+    return np.array(rows)
+
+
+@pytest.mark.parametrize(
+    ("maze", "n", "perturb"),
+    [
+        ("dynamic", 1, None),
+        ("dynamic", 6, None),
+        ("zigzag", 4, "default"),
+        ("random@3:movers=2", 1, "friction=0.5:2,mass=0.5:2,motor=0.5:2,wheel_radius=0.8:1.2"),
+    ],
+)
+def test_the_clear_model_steps_as_the_full_model_bit_for_bit(maze, n, perturb) -> None:
+    """Agents clear of every wall and mover step in the world without them in the collision
+    pass: every number equals stepping them in the full world, perturbed or not, one robot or
+    many, up to and through their touches."""
+    from neatnc_mj.world.mazegen import resolve_maze
+
+    m = resolve_maze(maze)
+    rng = np.random.default_rng(4)
+    acts = np.stack([rng.uniform(-0.6, 0.6, (300, n)), rng.uniform(0.2, 1.0, (300, n))], -1)
+    fast = Simulator(m, n, seed=2, perturb=perturb)
+    got = _drive(fast, acts)
+    want = _drive(_full_everywhere(Simulator(m, n, seed=2, perturb=perturb)), acts)
+    assert (got.view(np.uint64) == want.view(np.uint64)).all()
+    counts = fast.clear_counts
+    assert counts["clear"] > 30 and counts["rerun"] == 0  # the guard never guessed wrong
+    assert want[-1, -2 * n : -n].any()  # some touched a wall or mover on the way
+
+
+def _at_the_wall(
+    mode: str, n: int, speed: float = 0.0, mover: bool = False
+) -> tuple[np.ndarray, dict[str, int]]:
+    """Robot 0's full state and touch per step, and the clear model's counts: it drives at full
+    speed at a wall from 1 m (``speed``: it starts that fast), or stands while a mover sweeps
+    into it (``mover``); the others stand far off. ``mode``: ``guarded`` (the simulator as it
+    is), ``full`` (every step on the full model: the reference), ``prior`` (the guess loosened:
+    clear whenever the chassis is not within reach right now, whatever its speed and the movers'
+    glide) or ``loose`` (that, and no check of what a step on the clear model met)."""
+    mv = [Mover(cx=2.5, cy=3.4, radius=0.15, range_x=1.0, range_y=0.0, speed=0.08)] if mover else []
+    sim = Simulator(arena(start=(1.015, 2.0, 0.0), walls=[Wall(2.3, 1.0, 2.5, 3.0)], movers=mv), n)
+    if mode == "full":
+        _full_everywhere(sim)
+    elif mode in ("prior", "loose"):
+        sim._senses.far = RADIUS + TOUCH_SLACK
+        sim._movers.reach = sim._movers.radii
+    if mode == "loose":
+        sim._stepper.reach, sim._stepper.lever = 0.0, 0.0
+    sim.reset(phases=[-1.2] if mover else None)
+    for i in range(1, n):
+        sim.place(i, 1.0, 0.6 + 0.1 * i, 0.0)
+    if mover:
+        sim.place(0, 2.5, 3.4, 0.0)
+    if speed:
+        sim._state[0, 1 + sim.model.nq] = speed  # qvel x: already moving that fast
+        sim.place(0, 1.015, 2.0, 0.0)
+    act = np.tile([0.0, -1.0], (n, 1))
+    if not mover:
+        act[0] = [0.0, 1.0]
+    rows = []
+    for _ in range(80):
+        s = sim.step(act)
+        rows.append(np.concatenate([sim._state[0], s.collided[:1]]))
+        if s.collided[0]:
+            break
+    return np.array(rows), sim.clear_counts
+
+
+@pytest.mark.parametrize(
+    ("n", "speed", "mover"), [(1, 0.0, False), (3, 0.0, False), (3, 1.5, False), (2, 0.0, True)]
+)
+def test_the_guard_keeps_a_robot_that_reaches_a_wall_on_the_full_model(
+    n: int, speed: float, mover: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A robot that reaches a wall or mover within a step (driving at the wall; already fast;
+    a mover sweeping into it) touches it as in the full world, bit for bit; with the guard
+    loosened it does not (so the first check fails when the guard is loosened)."""
+    from neatnc_mj.physics import stepping
+
+    def same(a: np.ndarray, b: np.ndarray) -> bool:
+        return a.shape == b.shape and bool((a.view(np.uint64) == b.view(np.uint64)).all())
+
+    ref, _ = _at_the_wall("full", n, speed, mover)
+    assert ref[-1, -1] and len(ref) > 3  # it touched, some steps on
+    guarded, counts = _at_the_wall("guarded", n, speed, mover)
+    assert same(guarded, ref) and counts["clear"] > 0
+    monkeypatch.setattr(stepping, "CLEAR_SPEED", np.inf)
+    # a wrong guess is caught: the step runs again on the full model
+    prior, counts = _at_the_wall("prior", n, speed, mover)
+    assert same(prior, ref) and counts["rerun"] > 0
+    loose, _ = _at_the_wall("loose", n, speed, mover)
+    assert not same(loose, ref)

@@ -5,7 +5,7 @@ small array operations whatever the number of agents; here each piece is one loo
 code: the ``spine`` border cells (``occupancy.segments_fire``), the wheel controls, the rollout's
 divergence check and touch handling, pose and speed, the touch broadphase, the goal cells
 (``cells.encode_trusted``); ``popnet.PopulationNet``'s waves and the fitness terms are in
-``population_kernels``, exported here too.
+``population_kernels``, the clear model's guard in ``reach_kernels``, exported here too.
 
 Every kernel does numpy's operations in numpy's order, so the numbers are the numpy code's bit
 for bit, not just close (``tests/test_kernels.py`` replays episodes recorded by the numpy code).
@@ -36,6 +36,7 @@ from neatnc_mj.physics.population_kernels import (  # noqa: F401 (exported here 
     population_step,
     sum_rows,
 )
+from neatnc_mj.physics.reach_kernels import out_of_reach, stayed_clear  # noqa: F401 (exported)
 
 EPS = 1e-9
 """As ``neatnc_mj.physics.sensing.occupancy.EPS``."""

@@ -14,6 +14,7 @@ from neatnc_mj.physics.movers import Movers
 from neatnc_mj.physics.sensing.senses import Senses
 from neatnc_mj.physics.state import FREE_TRAVEL, REACH, Agents
 from neatnc_mj.physics.stepping import Stepper
+from neatnc_mj.world.mjcf import CLEAR_FLAGS, clear_spec
 
 
 def _made(cls: type, fields: dict[str, Any]) -> Any:
@@ -50,11 +51,15 @@ def from_flat(state: dict[str, Any]) -> dict[str, Any]:
             ahead=getattr(border, "ahead", 0.0),
         ),
     )  # fmt: skip
-    threads = s.pop("_threads")
+    threads, maze = s.pop("_threads"), s["maze"]
+    clear = clear_spec(maze, timestep=model.opt.timestep).compile()
+    clear.opt.disableflags |= CLEAR_FLAGS
+    walls = np.array([[w.x0, w.y0, w.x1, w.y1] for w in maze.walls]).reshape(-1, 4)
     stepper = _made(
         Stepper,
         dict(
-            model=model, maze=s["maze"].name, substeps=s["substeps"], hit=s["_hit_adr"],
+            model=model, clear_model=clear, maze=maze.name, walls=walls,
+            counts={"clear": 0, "rerun": 0}, substeps=s["substeps"], hit=s["_hit_adr"],
             datas=threads, nthread=s.pop("_rollout"), nstate=s.pop("_nstate"),
             perturber=s["_perturber"], timings=s["timings"], ctrl=s.pop("_ctrl"),
             out_state=s.pop("_out_state"), out_sens=s.pop("_out_sens"),

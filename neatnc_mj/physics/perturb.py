@@ -45,6 +45,7 @@ import numpy as np
 
 from neatnc_mj.core.errors import NeatncError
 from neatnc_mj.physics.sensing import cells as cells_mod
+from neatnc_mj.world.mjcf import floor_pair_friction
 
 
 class PerturbError(NeatncError, ValueError):
@@ -266,10 +267,13 @@ class Perturber:
         state0: np.ndarray,
         n: int,
         settle: Callable[[mujoco.MjModel, mujoco.MjData], np.ndarray],
+        clear: mujoco.MjModel | None = None,
     ) -> None:
         self.pert = pert
         self.names = {name for name, _, _ in pert.ranges}
         self.nominal_model, self.nominal_state0 = model, state0
+        self.nominal_clear = model if clear is None else clear
+        """The simulator's clear model (``mjcf.clear_spec``) of the nominal physics."""
         self._settle = settle
         """settle(model, data) -> the settled start state of ``model``'s robot."""
         g = mujoco.mjtObj
@@ -288,13 +292,15 @@ class Perturber:
         self._ids = ids
         self.values: list[dict[str, float]] = [pert.draw(np.random.default_rng(0))] * n
         self.models = [model] * n
+        self.clear_models = [self.nominal_clear] * n
+        """Each agent's clear model: its episode's physics with only the floor contacts."""
         self.gens: list[np.random.Generator] = [np.random.default_rng(0)] * n
         self.shared = True
         depth = int(pert.high("delay")) + 1
         self._history = np.tile(np.array(STOP), (n, depth, 1))
         """(n, max delay + 1, 2) each agent's last commands, newest first."""
         self._delay = np.zeros(n, dtype=np.intp)
-        self._cache: dict[tuple, tuple[mujoco.MjModel, np.ndarray]] = {}
+        self._cache: dict[tuple, tuple[mujoco.MjModel, mujoco.MjModel, np.ndarray]] = {}
         self._levels = {name: np.zeros((n, 1)) for name in KNOBS}
         """(n, 1) each agent's episode value of every knob (``_level``'s table)."""
         sizes = {"heading_noise": 1, "flip": 18, "radar_noise": 8, "radar_dropout": 8}
@@ -321,8 +327,9 @@ class Perturber:
             if j == 0 or not shared:
                 rng = np.random.default_rng(seeds[j])
                 values = self.pert.draw(rng)
-                model, state0 = self._physics(values)
+                model, clear, state0 = self._physics(values)
             self.values[i], self.models[i], self.gens[i] = values, model, rng
+            self.clear_models[i] = clear
             self._history[i] = STOP
             self._delay[i] = int(values["delay"])
             for name, table in self._levels.items():
@@ -330,15 +337,30 @@ class Perturber:
             out.append(state0)
         return np.array(out)
 
-    def _physics(self, v: dict[str, float]) -> tuple[mujoco.MjModel, np.ndarray]:
-        """The model and start state of an episode's physics values (the nominal objects when
-        every value is nominal: the nominal simulation, bit for bit)."""
+    def _physics(self, v: dict[str, float]) -> tuple[mujoco.MjModel, mujoco.MjModel, np.ndarray]:
+        """The model, clear model and start state of an episode's physics values (the nominal
+        objects when every value is nominal: the nominal simulation, bit for bit)."""
         key = tuple(v[n] for n in ("friction", "mass", "motor", "wheel_radius"))
         if key == (1.0, 1.0, 1.0, 1.0):
-            return self.nominal_model, self.nominal_state0
+            return self.nominal_model, self.nominal_clear, self.nominal_state0
         if key in self._cache:
             return self._cache[key]
-        m = copy.deepcopy(self.nominal_model)
+        m, d = self._perturbed(self.nominal_model, v)
+        mc = m
+        if self.nominal_clear is not self.nominal_model:
+            mc, _ = self._perturbed(self.nominal_clear, v)
+            floor_pair_friction(mc)
+        if len(self._cache) > 64:
+            self._cache.clear()
+        self._cache[key] = out = (m, mc, self._settle(m, d))
+        return out
+
+    def _perturbed(
+        self, nominal: mujoco.MjModel, v: dict[str, float]
+    ) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        """A copy of ``nominal`` with an episode's physics values, and the data that set its
+        constants."""
+        m = copy.deepcopy(nominal)
         ids = self._ids
         for gid in (ids["floor"], *ids["wheels"]):
             m.geom_friction[gid, 0] *= v["friction"]
@@ -354,13 +376,22 @@ class Perturber:
             m.body_inertia[ids["base"]] *= v["mass"]
         d = mujoco.MjData(m)
         mujoco.mj_setConst(m, d)
-        if len(self._cache) > 64:
-            self._cache.clear()
-        self._cache[key] = out = (m, self._settle(m, d))
-        return out
+        return m, d
 
-    def models_for(self, running: np.ndarray) -> list[mujoco.MjModel]:
-        return [self.models[i] for i in running]
+    def models_for(self, running: np.ndarray, clear: np.ndarray) -> list[mujoco.MjModel]:
+        """The running agents' models: the clear one where ``clear`` (len(running),)."""
+        return [
+            self.clear_models[i] if c else self.models[i]
+            for i, c in zip(running.tolist(), clear.tolist(), strict=True)
+        ]
+
+    def __setstate__(self, state: dict) -> None:
+        """Unpickle, filling what older versions did not keep (a PPO checkpoint's simulator)."""
+        self.__dict__.update(state)
+        if "clear_models" not in state:
+            self.nominal_clear = self.nominal_model
+            self.clear_models = list(self.models)
+            self._cache = {}
 
     def mover_speed(self, i: int) -> float:
         return self.values[i]["mover_speed"]

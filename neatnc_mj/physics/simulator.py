@@ -46,7 +46,14 @@ from neatnc_mj.physics.state import (
 )
 from neatnc_mj.physics.stepping import Stepper
 from neatnc_mj.world.maze import Maze, draw_phases
-from neatnc_mj.world.mjcf import CONTROL_DT, TIMESTEP, build_model
+from neatnc_mj.world.mjcf import (
+    CLEAR_FLAGS,
+    CONTROL_DT,
+    FAST_FLAGS,
+    TIMESTEP,
+    build_model,
+    clear_spec,
+)
 from neatnc_mj.world.robot import RADAR_RANGE
 
 __all__ = [
@@ -113,6 +120,9 @@ class Simulator:
             raise ValueError(f"motion must be one of {', '.join(MOTIONS)}, got {motion!r}")
         self.motion = motion
         self.model = m = build_model(maze, timestep=timestep)
+        clear = clear_spec(maze, timestep=timestep).compile()
+        m.opt.disableflags |= FAST_FLAGS  # the same bits, less time
+        clear.opt.disableflags |= CLEAR_FLAGS
         self.border = parse_cells(cells) if isinstance(cells, str) else cells
         self.cells = self.border.spec()
         """The canonical name of the border-cell model (``neatnc_mj.physics.sensing.border``)."""
@@ -121,8 +131,7 @@ class Simulator:
         self.timings = {"physics_s": 0.0, "physics_agents": 0, "sensing_s": 0.0, "sensed": 0}
         """With ``profile``: seconds in the steps' physics (``rollout`` or the one-robot path's
         ``mj_step`` calls) and sensing, and the agent-steps each covered."""
-        nm = len(maze.movers)
-        self._stepper = Stepper(m, maze.name, n_agents, self.substeps, nm, threads, self.timings)
+        self._stepper = Stepper(m, clear, maze, n_agents, self.substeps, threads, self.timings)
         fan = getattr(self.border, "fan", None)
         self._agents = ag = Agents.zeros(n_agents, self._stepper.nstate, fan.n_rays if fan else 0)
         top = pert.high("mover_speed") if pert is not None else 1.0
@@ -136,7 +145,7 @@ class Simulator:
         """The state every episode starts from: the robot at rest on the floor."""
         self._perturber = None
         if pert is not None:
-            self._perturber = Perturber(pert, m, self._state0, n_agents, settled_state)
+            self._perturber = Perturber(pert, m, self._state0, n_agents, settled_state, clear)
         self._stepper.perturber = self._senses.perturber = self._perturber
         self.live = ag.live()
         self.t = 0
@@ -270,6 +279,12 @@ class Simulator:
             raise ValueError("data is the one-robot simulator's; this one has several agents")
         return self._stepper.datas[0]
 
+    @property
+    def clear_counts(self) -> dict[str, int]:
+        """Agent-steps stepped on the clear model (walls and movers out of the collision pass),
+        and how many of them came within reach of one and ran again on the full model."""
+        return dict(self._stepper.counts)
+
     # ------------------------------------------------------------ episode
 
     def reset(
@@ -361,13 +376,11 @@ class Simulator:
                 self._movers.advance()
             self.t += 1
             return
-        m = self.model
         pt = self._perturber
         if pt is not None:
             a0, a1 = pt.delayed(a, self._idx1)[0].tolist()
-            m = pt.models[0]
         prev = ag.pose[:1, :2].copy()
-        self._lone(0, a0, a1, m, bool(ag.clear[0]), self._synced)  # sets collided
+        self._lone(0, a0, a1, self._synced)  # sets collided
         self._synced = True
         senses = self._senses
         if senses.fan is not None:  # the ray fan's cells: the general path's sensing
@@ -380,12 +393,10 @@ class Simulator:
         if self.profile:
             self._timed("sensing", t0, 1)
 
-    def _lone(self, i: int, a0: float, a1: float, m: mujoco.MjModel, clear: bool, synced: bool):
+    def _lone(self, i: int, a0: float, a1: float, synced: bool) -> None:
         """Agent ``i``'s physics of one control step alone (``Stepper.lone``), the movers moved
         on."""
-        self._stepper.lone(
-            i, a0, a1, m, clear, synced, self._agents, self._movers, self.t + 1, self.profile
-        )
+        self._stepper.lone(i, a0, a1, synced, self._agents, self._movers, self.t + 1, self.profile)
         if self._movers.count:
             self._movers.advance()
         self.t += 1
@@ -398,7 +409,7 @@ class Simulator:
         a0, a1 = a[i].tolist()
         ag = self._agents
         prev = ag.pose[running, :2]  # a copy (an index array)
-        self._lone(i, a0, a1, self.model, bool(ag.clear[i]), False)
+        self._lone(i, a0, a1, False)
         self._synced = False  # the first MjData holds agent i's state, not agent 0's
         self._finish_step(running, prev)
 

@@ -116,6 +116,11 @@ REACH = RADIUS + TOUCH_SLACK
 FREE_TRAVEL = 0.1
 """Farther (m) than the robot drives in one control step (at most 3 cm at full speed): a robot
 this far beyond its broadphase reach from every wall and mover cannot touch one in the step."""
+CLEAR_SPEED = FREE_TRAVEL / 0.1 / 2
+"""(m/s) A robot faster than this at a step's start is never clear, however far it is: the
+``FREE_TRAVEL`` bound holds for a robot that starts the step below it and drives under twice it
+on average through the step (its top speed is 0.3 m/s; with the largest wheels a perturbation
+gives and the wheel targets clamped at 15 rad/s, 0.74 m/s)."""
 Rolled = tuple[np.ndarray, np.ndarray, np.ndarray]
 """What a step's rollout gave: its states and sensordata (r, substeps, ...), its start states."""
 

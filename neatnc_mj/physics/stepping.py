@@ -6,6 +6,16 @@ The substeps of every running agent run in C through ``mujoco.rollout`` (threade
 running agent (the Gymnasium env's robot, a chunk's last) runs in Python's own loop of
 ``mj_step1``/``mj_step2`` that stops where the sensor fires, or in one ``mj_step`` call when it
 is clear of everything, the same numbers bit for bit.
+
+The clear model: an agent that is clear of every wall and mover (the free-travel test of its
+last sensing, ``Agents.clear``, and slower than ``CLEAR_SPEED``) steps in a second compiled
+world whose only collisions are the robot's floor contacts (``mjcf.clear_spec``), which skips
+the walls and movers in MuJoCo's collision pass. Where no wall or mover comes within contact
+reach the two worlds give the same numbers bit for bit; a rollout on the clear model is
+checked against that at every substep it ran (``kernels.stayed_clear``), and one that came
+within reach runs again on the full model, so a step's numbers never depend on the guess. The
+clear model computes no sensors either: its only one, the chassis contact sensor, reads
+nothing wherever it is used.
 """
 
 from __future__ import annotations
@@ -22,36 +32,60 @@ from neatnc_mj.physics import kernels
 from neatnc_mj.physics.movers import Movers
 from neatnc_mj.physics.perturb import Perturber
 from neatnc_mj.physics.state import (
+    CLEAR_SPEED,
     CONTROL_SPEC,
     QPOS,
     STATE_SPEC,
+    TOUCH_SLACK,
     Agents,
     Rolled,
     diverged,
 )
-from neatnc_mj.world.mjcf import CONTROL_DT, MOVER_HEIGHT, ROBOT_PREFIX
+from neatnc_mj.world.maze import Maze
+from neatnc_mj.world.mjcf import CONTROL_DT, GROUP_OBSTACLE, MOVER_HEIGHT, ROBOT_PREFIX
 from neatnc_mj.world.robot import OMEGA_MAX, ROLLING_RADIUS, V_MAX, WHEEL_BASE, commands
 
 _VIEWS = ("_v_ctrl", "_v_warm", "_v_sens", "_v_mocap", "_warnings")
 
 
+def chassis_reach(model: mujoco.MjModel) -> tuple[float, float]:
+    """How far from the robot's centre axis its chassis can touch a wall or mover: the reach
+    (m) of the level chassis (its radius, MuJoCo's contact margins and ``TOUCH_SLACK``), and the
+    lever: a chassis tilted by ``a`` reaches ``lever * sin(a)`` farther (the height of its top)."""
+    g = model.geom(ROBOT_PREFIX + "chassis")
+    obstacles = model.geom_group == GROUP_OBSTACLE
+    margin = float(g.margin[0]) + float(model.geom_margin[obstacles].max(initial=0.0))
+    reach = float(g.size[0]) + math.hypot(*g.pos[:2]) + margin + TOUCH_SLACK
+    return reach, abs(float(g.pos[2])) + float(g.size[1])
+
+
 class Stepper:
-    """Steps agents of one maze's ``model`` (``n_agents`` at most at once, ``substeps`` a
-    control step) on ``threads`` threads; ``timings``: the simulator's profile."""
+    """Steps agents of ``maze`` in its compiled ``model`` and ``clear_model`` (``n_agents`` at
+    most at once, ``substeps`` a control step) on ``threads`` threads; ``timings``: the
+    simulator's profile."""
 
     def __init__(
         self,
         model: mujoco.MjModel,
-        maze: str,
+        clear_model: mujoco.MjModel,
+        maze: Maze,
         n_agents: int,
         substeps: int,
-        n_movers: int,
         threads: int,
         timings: dict[str, float],
     ) -> None:
         self.model = model
-        self.maze = maze
+        self.clear_model = clear_model
+        """The same world with nothing but the robot's floor contacts in the collision pass and
+        no sensors (``mjcf.CLEAR_FLAGS``: its rollouts' contact sensor is set to what it would
+        read, nothing)."""
+        self.maze = maze.name
+        self.walls = np.array([[w.x0, w.y0, w.x1, w.y1] for w in maze.walls]).reshape(-1, 4)
+        self.counts = {"clear": 0, "rerun": 0}
+        """Agent-steps run on the clear model, and those of them that came within reach of a
+        wall or mover and ran again on the full model."""
         self.substeps = substeps
+        n_movers = len(maze.movers)
         if model.nsensor != 1:
             raise RuntimeError("the robot must have one sensor, the chassis contact sensor")
         self.hit = int(model.sensor_adr[model.sensor(ROBOT_PREFIX + "hit").id])
@@ -73,6 +107,8 @@ class Stepper:
         """Views into the first MjData and constants (made again on unpickling)."""
         self.span = self.substeps * self.model.opt.timestep
         """Simulated seconds of a control step."""
+        self.reach, self.lever = chassis_reach(self.model)
+        self._ok = np.empty(len(self.ctrl), dtype=bool)
         self._idx1 = np.zeros(1, dtype=np.intp)
         d = self.datas[0]
         self._v_ctrl, self._v_warm = d.ctrl, d.qacc_warmstart
@@ -128,9 +164,35 @@ class Stepper:
             pt.noisy_wheels(ctrl, running, V_MAX / ROLLING_RADIUS)
         states, sens = self.out_state[:r], self.out_sens[:r]
         start = agents.state[running]
+        clear = agents.clear[running] & (agents.speed[running] < CLEAR_SPEED)
         t0 = time.perf_counter() if profile else 0.0
+        self._roll(self._models(running, clear), start, ctrl, states, sens)
+        rows = np.flatnonzero(clear)
+        if len(rows):
+            self._recheck(rows, running, start, ctrl, states, sens, movers)
+        if profile:
+            self._timed(t0, r)
+        return states, sens, start
+
+    def _models(self, running: np.ndarray, clear: np.ndarray) -> list[mujoco.MjModel]:
+        """The running agents' models: the clear model where ``clear``."""
+        pt = self.perturber
+        if pt is not None:
+            return pt.models_for(running, clear)
+        m, mc = self.model, self.clear_model
+        return [mc if c else m for c in clear.tolist()]
+
+    def _roll(
+        self,
+        models: list[mujoco.MjModel],
+        start: np.ndarray,
+        ctrl: np.ndarray,
+        states: np.ndarray,
+        sens: np.ndarray,
+    ) -> None:
+        """One ``rollout`` call: agents from ``start`` under ``ctrl`` into ``states``, ``sens``."""
         self.runner.rollout(
-            [self.model] * r if pt is None else pt.models_for(running),
+            models,
             self.datas,
             start,
             ctrl,
@@ -140,17 +202,39 @@ class Stepper:
             state=states,
             sensordata=sens,
         )
-        if profile:
-            self._timed(t0, r)
-        return states, sens, start
+
+    def _recheck(
+        self,
+        rows: np.ndarray,
+        running: np.ndarray,
+        start: np.ndarray,
+        ctrl: np.ndarray,
+        states: np.ndarray,
+        sens: np.ndarray,
+        movers: Movers,
+    ) -> None:
+        """Run again on the full model the rollouts ``rows`` ran on the clear model where the
+        chassis came within reach of a wall or mover at a substep (``kernels.stayed_clear``)."""
+        ok = self._ok[: len(rows)]
+        bad = kernels.stayed_clear(
+            states, start, ctrl, rows, QPOS, self.walls, movers.radii, self.reach, self.lever, ok
+        )
+        self.counts["clear"] += len(rows)
+        sens[rows, :, self.hit] = 0.0  # the contact sensor: not computed, no contact
+        if not bad:
+            return
+        redo = rows[~ok]
+        self.counts["rerun"] += len(redo)
+        again = (np.empty((len(redo), *states.shape[1:])), np.empty((len(redo), *sens.shape[1:])))
+        full = self._models(running[redo], np.zeros(len(redo), dtype=bool))
+        self._roll(full, start[redo], ctrl[redo], *again)
+        states[redo], sens[redo] = again
 
     def lone(
         self,
         i: int,
         a0: float,
         a1: float,
-        m: mujoco.MjModel,
-        clear: bool,
         synced: bool,
         agents: Agents,
         movers: Movers,
@@ -158,12 +242,16 @@ class Stepper:
         profile: bool,
     ) -> int:
         """Agent ``i``'s physics of control step ``t`` in the first MjData, as ``rollout``
-        computes it: the substeps in one ``mj_step`` call when ``clear``, else in a loop of
-        ``mj_step1``/``mj_step2`` that stops at the state where the contact sensor fires; its
-        state and ``collided`` set (``synced``: the data holds its state already); the substep it
-        touched at, or -1."""
+        computes it: where it is clear, the substeps in one ``mj_step`` call on the clear model
+        (and again on the full model should it end within reach of a wall or mover), else in a
+        loop of ``mj_step1``/``mj_step2`` that stops at the state where the contact sensor
+        fires; its state and ``collided`` set (``synced``: the data holds its state already);
+        the substep it touched at, or -1."""
         k, nm = self.substeps, movers.count
         d = self.datas[0]
+        pt = self.perturber
+        m, mc = (self.model, self.clear_model) if pt is None else (pt.models[i], pt.clear_models[i])
+        clear = bool(agents.clear[i]) and agents.speed[i] < CLEAR_SPEED
         # robot.commands, then robot.wheel_speeds, as ``kernels.wheel_controls`` computes them
         omega = OMEGA_MAX * min(max(a0, -1.0), 1.0)
         speed = V_MAX * min(max((a1 + 1.0) * 0.5, 0.0), 1.0)
@@ -176,7 +264,6 @@ class Stepper:
         ctrl = self._v_ctrl
         ctrl[0] = (speed - half) / ROLLING_RADIUS
         ctrl[1] = (speed + half) / ROLLING_RADIUS
-        pt = self.perturber
         if pt is not None:
             ctrl = ctrl[None, None, :]  # as the general path's (agents, substeps, 2)
             pt.noisy_wheels(ctrl, self._idx1, V_MAX / ROLLING_RADIUS)
@@ -185,11 +272,20 @@ class Stepper:
         if clear:
             # nothing within reach during the step (the sensing measured it at this pose and
             # these movers): no contact, so the movers' glide cannot change the robot's
-            # numbers; the substeps in one call
+            # numbers; the substeps in one call, in the world without walls and movers
             if nm:
                 self._v_mocap[:, :2] = movers.shared()
-            mujoco.mj_step(m, d, nstep=k)
-        else:
+            mujoco.mj_step(mc, d, nstep=k)
+            self.counts["clear"] += 1
+            walls, now = self.walls, movers.shared()
+            if not kernels.out_of_reach(
+                d.qpos, 0, walls, now, movers.reach, self.reach, self.lever
+            ):
+                self.counts["rerun"] += 1  # within reach at its end: the full model's loop
+                mujoco.mj_setState(m, d, start, STATE_SPEC)
+                self._v_warm.fill(0.0)
+                clear = False
+        if not clear:
             if nm:
                 movers.glide()
             sensed, hit, mocap, buf = self._v_sens, self.hit, self._v_mocap, movers.mocap_buf

@@ -137,6 +137,43 @@ def build_model(maze: Maze, **kwargs: float | bool) -> mujoco.MjModel:
     return build_spec(maze, **kwargs).compile()
 
 
+FLOOR_PAIRS = (("caster_front", 1), ("caster_rear", 1), ("left_wheel", 3), ("right_wheel", 3))
+"""The robot's floor contacts (geom, condim) in the order MuJoCo's broadphase finds them in the
+world (the casters' condim 1 is what their priority makes it there)."""
+FAST_FLAGS = mujoco.mjtDisableBit.mjDSBL_ISLAND | mujoco.mjtDisableBit.mjDSBL_MIDPHASE
+"""MuJoCo's island discovery and midphase, off: one robot is one island, and its few geoms need
+no bounding-volume tree. The simulator sets them on its models: every bit stays the same (its
+tests), and ``mj_step`` takes 12-18% less time here (``docs/physics-floor.md``)."""
+CLEAR_FLAGS = FAST_FLAGS | mujoco.mjtDisableBit.mjDSBL_SENSOR
+"""The clear model's (``clear_spec``): no sensors either, the chassis contact sensor being all
+there is and reading nothing where the clear model is used (the simulator writes that)."""
+
+
+def clear_spec(maze: Maze, *, timestep: float = TIMESTEP) -> mujoco.MjSpec:
+    """The world of ``maze`` with nothing in the collision pass but the robot's floor contacts:
+    walls, movers and chassis collide with nothing, and the wheels' and casters' contacts with
+    the floor are explicit pairs (``FLOOR_PAIRS``, no broadphase). Wherever the chassis is out of
+    reach of every wall and mover, it steps the robot as ``build_spec``'s world does, bit for
+    bit (the simulator's clear model)."""
+    spec = build_spec(maze, timestep=timestep)
+    for g in spec.geoms:
+        g.contype, g.conaffinity = 0, 0
+    for name, condim in FLOOR_PAIRS:
+        spec.add_pair(geomname1="floor", geomname2=ROBOT_PREFIX + name, condim=condim)
+    return spec
+
+
+def floor_pair_friction(model: mujoco.MjModel) -> None:
+    """Set the floor pairs' friction from their geoms' (after a change of ``geom_friction``) as
+    MuJoCo mixes a contact's: the higher-priority geom's, or the larger of the two."""
+    for p in range(model.npair):
+        g1, g2 = model.pair_geom1[p], model.pair_geom2[p]
+        p1, p2 = model.geom_priority[g1], model.geom_priority[g2]
+        f1, f2 = model.geom_friction[g1], model.geom_friction[g2]
+        f = f1 if p1 > p2 else f2 if p2 > p1 else np.maximum(f1, f2)
+        model.pair_friction[p] = f[0], f[0], f[1], f[2], f[2]
+
+
 def world_xml(maze: Maze, **kwargs: float | bool) -> str:
     """The MJCF text of the world of ``maze``."""
     spec = build_spec(maze, **kwargs)
